@@ -49,10 +49,16 @@ from crobots_drake.orientation import (
     PERPENDICULAR_TOL, UNIT_TOL, ZERO_TOL, format_rpy, rotation_from_approach_orient,
     rotation_from_quat, rotation_from_rpy_deg)
 from crobots_drake.workcell.config import parse_joint_values
+from crobots_drake.workcell.equipment import DEFAULT_TOOL, NO_PAYLOAD
 from crobots_drake.yaml_config import LineIndex, load_yaml
 
 
 MIN_SPEED = 1e-3  # smallest speed override (fraction of the joint limits)
+MAX_TCP_SPEED_MM_S = 10000.0  # largest TCP speed a program may ask (mm/s)
+#: Instruction kinds that move the robot; the others hold it still.
+MOVE_KINDS = ("home", "movej", "moveabsj", "movel")
+#: Every instruction kind, in the order the program format lists them.
+INSTRUCTION_KINDS = (*MOVE_KINDS, "wait", "set_output", "wait_input", "tool", "payload")
 
 
 @dataclasses.dataclass
@@ -70,13 +76,38 @@ class PointConfig:
 
 
 @dataclasses.dataclass
+class SetOutputConfig:
+    """``set_output: {name: gripper_close, value: true}``: a digital output of the cell."""
+    name: str = ""
+    value: bool = True
+
+
+@dataclasses.dataclass
+class WaitInputConfig:
+    """``wait_input: {name: part_present, value: true, timeout: 2.0}``: wait for a
+    digital input, at most ``timeout`` s (timed as a wait of the timeout)."""
+    name: str = ""
+    value: bool = True
+    timeout: float | None = None   # s, required
+
+
+@dataclasses.dataclass
 class InstructionConfig:
-    """One instruction: exactly one of home, movej, movel, wait."""
+    """One instruction: exactly one of home, movej, moveabsj, movel, wait,
+    set_output, wait_input, tool, payload."""
     home: bool = False          # move to the cell's home pose (joint space)
     movej: str | None = None    # joint-space move to this point
+    moveabsj: str | None = None  # joint-space move to a joint target (joints: or a position)
     movel: str | None = None    # straight TCP line to this point
     wait: float | None = None   # dwell (s)
+    set_output: SetOutputConfig | None = None   # set one of the cell's outputs
+    wait_input: WaitInputConfig | None = None   # wait for one of the cell's inputs
+    tool: str | None = None     # make one of the cell's tools active ("default": the robot's)
+    payload: str | None = None  # pick up one of the cell's payloads ("none": drop it)
     speed: float = 1.0          # speed override: fraction [0.001, 1] of the joint limits
+    # A movel's TCP speed (mm/s), as a controller's speeddata; the joint
+    # limits (scaled by speed) still hold. None: only the joint limits.
+    tcp_speed_mm_s: float | None = None
 
 
 @dataclasses.dataclass
@@ -102,23 +133,46 @@ class ProgramFile:
 class Instruction:
     """A resolved instruction (joint targets computed)."""
     index: int              # position in the program (0-based)
-    kind: str               # home | movej | movel | wait
-    target: str | None      # point name (home: "home")
-    q: np.ndarray | None    # (dof,) joint target (rad / m); None for wait
-    p_WTcp: np.ndarray | None  # (3,) TCP at the target (m); None for wait
+    kind: str               # one of INSTRUCTION_KINDS
+    target: str | None      # point name (home: "home"); None for the others
+    q: np.ndarray | None    # (dof,) joint target (rad / m); None when not a move
+    p_WTcp: np.ndarray | None  # (3,) TCP at the target (m); None when not a move
     speed: float            # fraction of the joint limits
-    wait: float             # dwell (s), wait only
+    wait: float             # the time it holds still (s): a wait's, a wait_input's timeout
     branch: str | None      # IK branch of the target
     where: str              # file:line for messages
     # (3, 3) the TCP's orientation in the world at the target, for a robot that
-    # sets it (kinematics.has_orientation); None for wait and for positioners.
+    # sets it (kinematics.has_orientation); None when not a move and for positioners.
     R_WTcp: np.ndarray | None = None
+    tcp_speed: float | None = None   # a movel's TCP speed limit (m/s); None: joint limits only
+    # The signal of a set_output / wait_input: (name, value); and a
+    # wait_input's timeout (s) is its wait.
+    signal: tuple | None = None
+    # The tool and payload active during this instruction (after a tool or
+    # payload instruction: the new ones). tool: a name of the cell's tools or
+    # DEFAULT_TOOL; payload: a name of its payloads or None.
+    tool: str = "default"
+    payload: str | None = None
+
+    @property
+    def is_move(self):
+        """True for home, movej, moveabsj and movel: the robot moves to q."""
+        return self.kind in MOVE_KINDS
 
     @property
     def label(self):
         """``"3: movel pick"``, used in reports and JUnit test names."""
         if self.kind == "wait":
             return f"{self.index}: wait {self.wait:g} s"
+        if self.kind == "set_output":
+            return f"{self.index}: set_output {self.signal[0]} = {int(self.signal[1])}"
+        if self.kind == "wait_input":
+            return (f"{self.index}: wait_input {self.signal[0]} = {int(self.signal[1])} "
+                    f"(timeout {self.wait:g} s)")
+        if self.kind == "tool":
+            return f"{self.index}: tool {self.tool}"
+        if self.kind == "payload":
+            return f"{self.index}: payload {self.payload or NO_PAYLOAD}"
         return f"{self.index}: {self.kind} {self.target}"
 
 
@@ -209,22 +263,71 @@ def _validate(program):
     if not c.instructions:
         raise ProgramError(f"{w('instructions')}: the program has no instructions")
     for k, ins in enumerate(c.instructions):
-        key = ("instructions", k)
-        kinds = [n for n in ("movej", "movel") if getattr(ins, n) is not None]
-        if ins.home:
-            kinds.append("home")
-        if ins.wait is not None:
-            kinds.append("wait")
-        if len(kinds) != 1:
+        _validate_instruction(ins, w, ("instructions", k), k)
+
+
+def instruction_kinds(ins):
+    """The kinds an :class:`InstructionConfig` gives (exactly one when valid)."""
+    kinds = [n for n in ("movej", "moveabsj", "movel", "set_output", "wait_input", "tool",
+                         "payload") if getattr(ins, n) is not None]
+    if ins.home:
+        kinds.insert(0, "home")
+    if ins.wait is not None:
+        kinds.append("wait")
+    return kinds
+
+
+def _finite_positive(value, where, what):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or value <= 0:
+        raise ProgramError(f"{where}: {what} {value!r} must be a positive number")
+    return float(value)
+
+
+def _validate_instruction(ins, w, key, k):
+    kinds = instruction_kinds(ins)
+    if len(kinds) != 1:
+        raise ProgramError(
+            f"{w(*key)}: instruction {k} needs exactly one of "
+            f"{', '.join(INSTRUCTION_KINDS)} (got {', '.join(kinds) or 'none'})")
+    kind = kinds[0]
+    if not (MIN_SPEED <= ins.speed <= 1.0):
+        raise ProgramError(
+            f"{w(*key, 'speed')}: speed {ins.speed:g} must be a fraction in "
+            f"[{MIN_SPEED:g}, 1] of the joint limits")
+    if ins.tcp_speed_mm_s is not None:
+        if kind != "movel":
             raise ProgramError(
-                f"{w(*key)}: instruction {k} needs exactly one of home, movej, "
-                f"movel, wait (got {', '.join(kinds) or 'none'})")
-        if not (MIN_SPEED <= ins.speed <= 1.0):
-            raise ProgramError(
-                f"{w(*key, 'speed')}: speed {ins.speed:g} must be a fraction in "
-                f"[{MIN_SPEED:g}, 1] of the joint limits")
-        if ins.wait is not None and not (ins.wait >= 0.0 and math.isfinite(ins.wait)):
-            raise ProgramError(f"{w(*key, 'wait')}: wait {ins.wait!r} s must be >= 0")
+                f"{w(*key, 'tcp_speed_mm_s')}: tcp_speed_mm_s is a straight line's TCP "
+                f"speed: it belongs to a movel, not a {kind} (a joint move's speed is "
+                "speed: a fraction of the joint limits)")
+        v = _finite_positive(ins.tcp_speed_mm_s, w(*key, "tcp_speed_mm_s"), "TCP speed (mm/s)")
+        if v > MAX_TCP_SPEED_MM_S:
+            raise ProgramError(f"{w(*key, 'tcp_speed_mm_s')}: TCP speed {v:g} mm/s is beyond "
+                               f"{MAX_TCP_SPEED_MM_S:g} mm/s (the unit is mm/s)")
+    if ins.wait is not None and not (ins.wait >= 0.0 and math.isfinite(ins.wait)):
+        raise ProgramError(f"{w(*key, 'wait')}: wait {ins.wait!r} s must be >= 0")
+    for field in ("set_output", "wait_input"):
+        signal = getattr(ins, field)
+        if signal is None:
+            continue
+        if not signal.name:
+            raise ProgramError(f"{w(*key, field)}: {field} needs the signal's name")
+        if not isinstance(signal.value, bool):
+            raise ProgramError(f"{w(*key, field, 'value')}: value {signal.value!r} must be "
+                               "true or false")
+    if ins.wait_input is not None:
+        if ins.wait_input.timeout is None:
+            raise ProgramError(f"{w(*key, 'wait_input')}: wait_input needs a timeout (s); "
+                               "the verified cycle waits that long at most")
+        if not (math.isfinite(ins.wait_input.timeout) and ins.wait_input.timeout >= 0):
+            raise ProgramError(f"{w(*key, 'wait_input', 'timeout')}: timeout "
+                               f"{ins.wait_input.timeout!r} s must be >= 0")
+    for field in ("tool", "payload", "movej", "moveabsj", "movel"):
+        value = getattr(ins, field)
+        if value is not None and (not isinstance(value, str) or not value):
+            raise ProgramError(f"{w(*key, field)}: {field} names a point, tool or payload; "
+                               f"got {value!r}")
 
 
 def _point_world(point):
@@ -444,8 +547,25 @@ def _check_movel_branch(*, scene, instruction, point, start, where):
         f"start, {start}; change branch with a movej, or teach the target on {start}")
 
 
+def scene_for_load(scene, *, tool, payload, where=""):
+    """The scene of ``scene``'s cell with ``tool`` (a name of the cell's tools or
+    DEFAULT_TOOL) and ``payload`` (a name of its payloads, or None) active.
+
+    The base scene (the robot's own tool, no payload) is ``scene`` itself.
+    Until a scene per load exists, another tool or a payload is refused.
+    """
+    if tool == DEFAULT_TOOL and payload is None:
+        return scene
+    raise ProgramError(f"{where}: tool and payload changes are not built yet")
+
+
 def resolve_program(*, program, scene):
     """Resolves every instruction's target into joint space.
+
+    Instructions that do not move (wait, set_output, wait_input, tool,
+    payload) hold the robot where it is. After ``tool``/``payload`` the
+    targets are solved for the new TCP (:func:`scene_for_load`), and every
+    instruction records the tool and payload active during it.
 
     Returns
     -------
@@ -460,20 +580,54 @@ def resolve_program(*, program, scene):
     w = program.where
     _check_orientation_fits(scene=scene, program=program)
     sets = bool(scene.kinematics.has_orientation)
+    cell = scene.config
     q = scene.q_home.copy()
     line_branch = None   # the branch a straight line from q stays on (after a movel)
+    tool, payload = DEFAULT_TOOL, None   # active from the start
+    active = scene       # the scene of the active tool and payload
     instructions = []
     for k, ins in enumerate(c.instructions):
         key = ("instructions", k)
-        if ins.wait is not None:
-            instructions.append(Instruction(
-                index=k, kind="wait", target=None, q=None, p_WTcp=None,
-                speed=ins.speed, wait=float(ins.wait), branch=None, where=w(*key)))
+        kind = instruction_kinds(ins)[0]
+        still = dict(index=k, kind=kind, target=None, q=None, p_WTcp=None, speed=ins.speed,
+                     wait=0.0, branch=None, where=w(*key))
+        if kind in ("wait", "set_output", "wait_input", "tool", "payload"):
+            if kind == "wait":
+                still["wait"] = float(ins.wait)
+            elif kind in ("set_output", "wait_input"):
+                signal = getattr(ins, kind)
+                group = "outputs" if kind == "set_output" else "inputs"
+                known = getattr(cell, group)
+                if signal.name not in known:
+                    raise ProgramError(
+                        f"{w(*key, kind, 'name')}: unknown {group[:-1]} {signal.name!r}; the "
+                        f"cell's {group}: {', '.join(known) or f'none (declare {group}: in the work cell)'}")
+                still["signal"] = (signal.name, bool(signal.value))
+                if kind == "wait_input":
+                    still["wait"] = float(ins.wait_input.timeout)
+            elif kind == "tool":
+                if ins.tool != DEFAULT_TOOL and ins.tool not in cell.tools:
+                    raise ProgramError(
+                        f"{w(*key, 'tool')}: unknown tool {ins.tool!r}; the cell's tools: "
+                        f"{', '.join([DEFAULT_TOOL, *cell.tools])}")
+                tool = ins.tool
+            else:
+                if ins.payload != NO_PAYLOAD and ins.payload not in cell.payloads:
+                    raise ProgramError(
+                        f"{w(*key, 'payload')}: unknown payload {ins.payload!r}; the cell's "
+                        f"payloads: {', '.join(cell.payloads) or 'none'} ({NO_PAYLOAD} drops "
+                        "the carried one)")
+                payload = None if ins.payload == NO_PAYLOAD else ins.payload
+            if kind in ("tool", "payload"):
+                active = scene_for_load(scene, tool=tool, payload=payload,
+                                        where=w(*key, kind))
+                line_branch = None
+            instructions.append(Instruction(**still, tool=tool, payload=payload))
             continue
-        if ins.home:
-            kind, target, q_target, branch = "home", "home", scene.q_home.copy(), None
+        point = None
+        if kind == "home":
+            target, q_target, branch = "home", scene.q_home.copy(), None
         else:
-            kind = "movej" if ins.movej is not None else "movel"
             target = getattr(ins, kind)
             point = c.points.get(target)
             if point is None and target in scene.positions:
@@ -489,12 +643,16 @@ def resolve_program(*, program, scene):
                     where=lambda j=None, t=target: w("points", t, "joints",
                                                      *(() if j is None else (j,))))
                 branch = None
+            elif kind == "moveabsj":
+                raise ProgramError(
+                    f"{w(*key, kind)}: moveabsj moves to a joint target, but point {target!r} "
+                    "is a TCP point; give it joints: or use movej")
             else:
                 R_point = point_rotation(point, where=lambda *key, t=target: w(
                     "points", t, *key), name=target)
                 try:
                     q_target, branch = solve_point(
-                        scene=scene, p_WTcp=_point_world(point), R_WTcp=R_point,
+                        scene=active, p_WTcp=_point_world(point), R_WTcp=R_point,
                         branch=point.branch, q_near=q, name=target,
                         where=w("points", target))
                 except CrobotsError as e:
@@ -503,12 +661,14 @@ def resolve_program(*, program, scene):
                                      if isinstance(e, UnreachableError) else {})) from None
         instruction = Instruction(
             index=k, kind=kind, target=target, q=q_target,
-            p_WTcp=scene.p_WTcp(q_target), speed=ins.speed, wait=0.0,
+            p_WTcp=active.p_WTcp(q_target), speed=ins.speed, wait=0.0,
             branch=branch, where=w(*key),
-            R_WTcp=tcp_rotation_W(scene, q_target) if sets else None)
+            R_WTcp=tcp_rotation_W(active, q_target) if sets else None,
+            tcp_speed=None if ins.tcp_speed_mm_s is None else ins.tcp_speed_mm_s * 1e-3,
+            tool=tool, payload=payload)
         if kind == "movel":
-            start = line_branch or scene.kinematics.branch_of(q)
-            _check_movel_branch(scene=scene, instruction=instruction, point=point,
+            start = line_branch or active.kinematics.branch_of(q)
+            _check_movel_branch(scene=active, instruction=instruction, point=point,
                                 start=start, where=w(*key, "movel"))
             line_branch = start
         else:

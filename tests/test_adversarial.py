@@ -34,7 +34,7 @@ DEMO = Path(__file__).resolve().parent.parent / "workcells" / "demo"
      r"program\.yaml:3: points\.a: key 'a' is given twice"),
     ("instructions: [{movej: a, wait: 2}]\n",
      r"program\.yaml:1: instructions\[0\]: instruction 0 needs exactly one of home, movej, "
-     r"movel, wait \(got movej, wait\)"),
+     r"moveabsj, movel, wait, set_output, wait_input, tool, payload \(got movej, wait\)"),
     ("points: {a: {xyz: [0.5, 0, .inf]}}\ninstructions: [{movej: a}]\n",
      r"program\.yaml:1: points\.a\.xyz\[2\]: '\.inf' is not a finite number"),
     ("instructions: [{home: maybe}]\n",
@@ -114,7 +114,7 @@ def test_urdf_with_a_corrupt_embedded_spec_names_file_line_and_key(tmp_path):
     ("    payload: 1.0", "    payload: 1.0\n    name: 5",
      r"workcell\.yaml:10: robot\.spec\.name: expected text, got '5' \(a number\)"),
     ("  tool: {p_WristTcp: [0, 0, 0.10], mass: 0.2}", "  tool: 3",
-     r"workcell\.yaml:11: robot\.tool: expected a mapping of p_WristTcp, mass, radius, rpy_deg; "
+     r"workcell\.yaml:11: robot\.tool: expected a mapping of p_WristTcp, mass, p_com, inertia, radius, rpy_deg; "
      r"got a value '3'"),
     ("    payload: 1.0", "    payload: 1.0\n    tool: [0, 0, 1]",
      r"workcell\.yaml:10: robot\.spec\.tool: expected a mapping of p_WristTcp"),

@@ -195,7 +195,7 @@ PROGRAM_ERRORS = [
     ("negative_wait", ("wait: 0.2", "wait: -0.2"), "wait:",
      r"instructions\[2\]\.wait: wait -0.2 s must be >= 0"),
     ("two_instruction_kinds", ("  - movel: b", "  - movel: b\n    movej: a"), "movel: b",
-     r"instructions\[3\]: instruction 3 needs exactly one of home, movej, movel, wait"),
+     r"instructions\[3\]: instruction 3 needs exactly one of home, movej, moveabsj, movel, wait, set_output"),
     ("unknown_key", ("speed: 0.5", "sped: 0.5"), "sped:",
      r"instructions\[1\]\.sped: unknown key 'sped' \(did you mean 'speed'\?\)"),
     ("nan", ("[0.6, 0.2, 0.7]", "[0.6, .nan, 0.7]"), "b: {",

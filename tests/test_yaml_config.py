@@ -326,7 +326,8 @@ def test_workcell_odd_types_name_their_keys(tmp_path):
          "dimensions: [1, 2]", r"workcell\.yaml:8: robot\.spec\.dimensions: expected a "
                                r"mapping, got a list"),
         ("  tool: {p_WristTcp: [0, 0, 0.10], mass: 0.2}", "  tool: 3",
-         r"workcell\.yaml:11: robot\.tool: expected a mapping of p_WristTcp, mass, radius"),
+         r"workcell\.yaml:11: robot\.tool: expected a mapping of p_WristTcp, mass, p_com, "
+                               r"inertia, radius"),
         ("    configuration: revolute", "    configuration: 7",
          r"workcell\.yaml:7: robot\.spec\.configuration: expected text, got '7'"),
         ("exports: [csv, teach, rapid]", "exports: [csv, 3]",

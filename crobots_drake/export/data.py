@@ -18,7 +18,7 @@ import numpy as np
 from crobots_drake.errors import ExportError
 
 JOINT_TYPES = ("revolute", "prismatic")
-MOVE_KINDS = ("movej", "movel", "home")
+MOVE_KINDS = ("movej", "moveabsj", "movel", "home")
 INSTRUCTION_KINDS = (*MOVE_KINDS, "wait")
 
 

@@ -106,7 +106,7 @@ def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
     instructions = []
     for seg in cycle.segments:
         ins = seg.instruction
-        move = ins.kind != "wait"
+        move = ins.is_move
         instructions.append(ExportInstruction(
             index=ins.index, label=seg.label, kind=ins.kind, duration=seg.duration,
             **({"point": len(names)} if move else {"wait": ins.wait})))

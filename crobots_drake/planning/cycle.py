@@ -16,7 +16,8 @@ Each instruction becomes a joint-space path:
   a waypoint or, looked into, between two) or a branch flip is a
   :class:`~crobots_drake.errors.PathInfeasibleError` (a failed check, exit 1)
   that names the instruction;
-- ``wait``: the robot holds still.
+- ``wait``: the robot holds still; so does ``wait_input``, for its timeout,
+  and ``set_output``, ``tool`` and ``payload``, which take no time.
 
 Point-to-point moves stop at each taught point, as the thesis's did. Every
 move is timed by :func:`crobots_drake.planning.timing.time_parameterize`
@@ -298,7 +299,8 @@ def plan_cycle(*, scene, program):
     t = 0.0
     segments = []
     for ins in program.instructions:
-        if ins.kind == "wait":
+        if not ins.is_move:
+            # wait, wait_input (its timeout), set_output, tool, payload (no time).
             segments.append(Segment(ins, t, t + ins.wait, q.copy(), q.copy(), None,
                                     np.array([q, q])))
             t += ins.wait

@@ -60,7 +60,12 @@ class ToolSpec:
     # translation).
     p_WristTcp: list[float] = dataclasses.field(
         default_factory=lambda: [0.0, 0.0, 0.0])
-    mass: float = 0.0      # tool mass (kg), lumped at the middle of the tool
+    mass: float = 0.0      # tool mass (kg); at p_com, by default the middle of the tool
+    # Centre of mass (m) in the mount frame; None: the middle of the tool.
+    p_com: list[float] | None = None
+    # Rotational inertia about the centre of mass, mount frame axes (kg·m²):
+    # [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]; None: a point mass.
+    inertia: list[float] | None = None
     radius: float = 0.015  # radius of the tool's drawing and collision cylinder (m)
     # TCP orientation in that frame (deg): roll, pitch, yaw about its x, y, z,
     # R = Rz(yaw)·Ry(pitch)·Rx(roll) (URDF's and Drake's RollPitchYaw).

@@ -41,6 +41,7 @@ from pydrake.common.schema import Transform
 from crobots_drake.control.config import ControllerConfig
 from crobots_drake.errors import WorkcellError
 from crobots_drake.robot.spec import RobotSpec, ToolSpec
+from crobots_drake.workcell.equipment import PayloadConfig, SignalConfig, validate_equipment
 from crobots_drake.workcell.geometry.decompose import default_time_budget
 from crobots_drake.yaml_config import load_yaml
 
@@ -152,6 +153,13 @@ class WorkcellConfig:
     # (self-collision) or a robot link and an obstacle (by its name).
     allowed_collisions: list[list[str]] = dataclasses.field(default_factory=list)
     controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
+    # Equipment a program names (crobots_drake.workcell.equipment): tools
+    # (`tool: NAME`), loads (`payload: NAME`) and digital I/O signals
+    # (`set_output`, `wait_input`).
+    tools: dict[str, ToolSpec] = dataclasses.field(default_factory=dict)
+    payloads: dict[str, PayloadConfig] = dataclasses.field(default_factory=dict)
+    outputs: dict[str, SignalConfig] = dataclasses.field(default_factory=dict)
+    inputs: dict[str, SignalConfig] = dataclasses.field(default_factory=dict)
     # Formats `crobots verify` exports: csv, json, teach, rapid, krl, urscript, dxf.
     exports: list[str] = dataclasses.field(default_factory=lambda: ["csv", "teach"])
 
@@ -368,6 +376,7 @@ def _validate(cell):
         if fmt not in FORMATS:
             raise WorkcellError(f"{w('exports', k)}: unknown export format {fmt!r}; "
                                 f"choose from {', '.join(FORMATS)}")
+    validate_equipment(cell)
     if c.directives is not None and not cell.resolve_path(c.directives).exists():
         raise WorkcellError(f"{w('directives')}: directives file not found: "
                             f"{cell.resolve_path(c.directives).resolve()}")
