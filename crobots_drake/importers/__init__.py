@@ -20,6 +20,7 @@ def _rapid(text, *, path, cell):
 
 #: File suffix (lower case) -> reader of that language.
 IMPORTERS = {".mod": _rapid, ".modx": _rapid}
+IMPORTERS[".src"] = lambda text, **kw: __import__("crobots_drake.importers.krl_program").importers.krl_program.krl_program(text, **kw)  # noqa: E501
 
 
 def import_program(*, path, workcell):
