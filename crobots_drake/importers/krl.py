@@ -276,7 +276,7 @@ class _Body:
             target = self.vel_axis if action == "VEL_PTP" else self.acc_axis
             target.update({k: percent for k in range(1, 7)})
         elif action == "VEL_CP":
-            self.vel_cp = self._positive(number, line, what, "m/s")
+            self.vel_cp = self._tcp_speed(number, line, what)
         elif action == "ACC_CP":
             self.note("not_honoured", "BAS(#ACC_CP)", line)
         elif action in ("TOOL", "BASE"):
@@ -294,9 +294,11 @@ class _Body:
             self.fail(line, f"{what}: {value:g} % must be in (0, 100]")
         return value
 
-    def _positive(self, value, line, what, unit):
-        if not value > 0:
-            self.fail(line, f"{what}: {value:g} {unit} must be > 0")
+    def _tcp_speed(self, value, line, what):
+        from crobots_drake.program import MAX_TCP_SPEED_MM_S
+        if not 0 < value <= MAX_TCP_SPEED_MM_S * 1e-3:
+            self.fail(line, f"{what}: $VEL.CP {value:g} m/s must be in (0, "
+                      f"{MAX_TCP_SPEED_MM_S * 1e-3:g}] m/s")
         return value
 
     def assign(self, line, lhs, rhs):
@@ -311,7 +313,7 @@ class _Body:
             (self.vel_axis if m.group(1) == "VEL_AXIS" else self.acc_axis)[axis] = value
             return
         if name == "$VEL.CP":
-            self.vel_cp = self._positive(krl_number(rhs, self.file, line, lhs), line, what, "m/s")
+            self.vel_cp = self._tcp_speed(krl_number(rhs, self.file, line, lhs), line, what)
             return
         if name in ("$VEL.ORI1", "$VEL.ORI2", "$ACC.CP", "$ACC.ORI1", "$ACC.ORI2", "$ADVANCE",
                     "$APO.CPTP", "$APO.CDIS", "$APO.CVEL", "$APO.CORI"):
@@ -370,6 +372,8 @@ class _Body:
         return load
 
     def _load(self, line, name, rhs, what):
+        if name == "$LOAD" and self.load is not None:
+            self._flush_load()     # a whole new load after one being assigned
         if name == "$LOAD":
             m = re.fullmatch(r"LOAD_DATA\s*\[\s*(\d+)\s*\]", rhs.strip(), re.I)
             if m:
@@ -385,6 +389,8 @@ class _Body:
         part = name[len("$LOAD."):] if name.startswith("$LOAD.") else ""
         if part not in ("M", "CM", "J"):
             self.fail(line, f"assignment to {name} is not read ($LOAD, $LOAD.M, .CM, .J)")
+        if self.load is not None and part == "M" and self.load["M"] is not None:
+            self._flush_load()     # a second mass: a new load
         if self.load is None:
             self.load = {"M": None, "CM": None, "J": None, "line": line, "krl": what}
         else:

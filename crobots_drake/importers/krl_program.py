@@ -170,16 +170,12 @@ class _Mapper:
 
     # -- steps ---------------------------------------------------------------
     def move(self, step):
-        from crobots_drake.program import MAX_TCP_SPEED_MM_S, MIN_SPEED
+        from crobots_drake.program import MIN_SPEED
         name = self.point(step)
         if step.kind == "lin":
             fields = {"movel": name, "speed": 1.0}
             if step.vel_cp is not None:
-                mm_s = step.vel_cp * 1e3
-                if mm_s > MAX_TCP_SPEED_MM_S:
-                    self.fail(step, f"{step.krl}: $VEL.CP {step.vel_cp:g} m/s is beyond "
-                              f"{MAX_TCP_SPEED_MM_S / 1e3:g} m/s")
-                fields["tcp_speed_mm_s"] = mm_s
+                fields["tcp_speed_mm_s"] = step.vel_cp * 1e3
                 speed = f"$VEL.CP {step.vel_cp:g} m/s"
             else:
                 speed = "no $VEL.CP set: TCP speed not limited (joint limits)"

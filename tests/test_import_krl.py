@@ -1,0 +1,505 @@
+"""``crobots import`` of KUKA KRL programs (crobots_drake.importers.krl*).
+
+References, independent of the importer:
+- KUKA's ZYX Euler angles written out here as Rz(A)·Ry(B)·Rx(C) from the
+  elementary rotations, against Drake's RollPitchYaw(C, B, A), and KUKA's
+  usual "tool down" {A 180, B 0, C 180} = Ry(180°) (the cell's own
+  rpy_deg [0, 180, 0]);
+- a hand-written .src/.dat pair in a style unlike crobots' exporter (folds,
+  comments, odd spacing, GLOBAL DECLs, mixed case) on kr6_r700_pick: the
+  resolved TCP poses (the cell's forward kinematics at crobots' IK) against
+  the E6POS values mapped by hand, the E6AXIS values against the resolved
+  joint values through the robot's KUKA convention, `crobots verify` exit 0
+  and, with one LIN into the pick table, exit 1;
+- a base FRAME and a moved cell: xyz = X_WB · X_BBase · p by hand matrices;
+- crobots' own KRL export of the cell read back (the original program's
+  resolved joint targets to 1e-6 rad, its waits), and the same program
+  written in the E6POS form of issue 15 from the resolved TCP poses
+  (S/T, $VEL.CP, $OUT, $TOOL, $BASE, $LOAD, BAS(#INITMOV,0)) read back to
+  1e-6 m / 1e-6 rad;
+- every refused construct: exit 2, one line naming file:line and the
+  construct, through the CLI (in-process); a failed import leaves an old
+  output file as it was.
+"""
+
+import math
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import WORKCELLS, assert_one_line_error, crobots
+from crobots_drake import cli
+from crobots_drake.errors import ProgramError
+from crobots_drake.importers import import_program
+from crobots_drake.importers.krl import parse_krl
+
+EQUIPMENT = """
+tools:
+  long_gripper: {p_WristTcp: [0, 0, 0.15], rpy_deg: [0, 0, 90], mass: 0.8, radius: 0.025}
+payloads:
+  part: {mass: 1.5, p_com: [0, 0, 0.02]}
+outputs:
+  gripper_close: {number: 7}
+inputs:
+  part_present: {number: 3}
+"""
+
+HAND_DAT = """&ACCESS RVP
+&REL 12
+&COMMENT pick and place, taught on the pendant
+defdat  PICK public
+;FOLD EXTERNAL DECLARATIONS;%{PE}%MKUKATPBASIS,%CEXT,%VCOMMON,%P
+;ENDFOLD (EXTERNAL DECLARATIONS)
+  ; --- axis positions ---
+  DECL GLOBAL E6AXIS xHome={A1 0.0,A2 -90.0,A3 90.0,A4 0.0,A5 90.0,A6 0.0,E1 0.0,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}
+  decl e6axis XTURNED = { a1 25.5 , a2 -80 , a3 100.25 , a4 10 , a5 60 , a6 -30 }
+  ; --- Cartesian positions (base = $NULLFRAME) ---
+  DECL E6POS xAbovePick={X 400.0,Y -350.0,Z 400.0,A 160.0,B 10.0,C -175.0,S 'B010',T 'B100010',E1 0.0,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}
+  GLOBAL DECL E6POS xAtPick = {x 400, y -350, z 260, a 180, b 0, c 180, s 2, t 35}
+  E6POS xAbovePlace={X 400,Y 350,Z 400,A 180,B 0,C 180}
+  DECL POS xAtPlace={X 400,Y 350,Z 260,A 180,B 0,C 180,S 2,T 35}
+  DECL FRAME tGripper={X 0.0,Y 0.0,Z 100.0,A 0.0,B 0.0,C 0.0}   ; = robot.tool
+  DECL FDAT FP1={TOOL_NO 1,BASE_NO 0,IPO_FRAME #BASE,POINT2[] " "}
+  DECL INT counter=0
+ENDDAT
+"""
+
+HAND_SRC = """&ACCESS RVP
+&REL 12
+&PARAM TEMPLATE = C:\\KRC\\Roboter\\Template\\vorgabe
+&PARAM EDITMASK = *
+DEF pick( )
+;FOLD INI;%{PE}
+  ;FOLD BASISTECH INI
+    GLOBAL INTERRUPT DECL 3 WHEN $STOPMESS==TRUE DO IR_STOPM ( )
+    INTERRUPT ON 3
+    BAS (#INITMOV,0 )
+  ;ENDFOLD (BASISTECH INI)
+  ;FOLD USER INI
+    ;Make your modifications here
+    $TOOL = tGripper      ; the 100 mm gripper
+    $BASE=$NULLFRAME
+    $LOAD.M=0.5           ; the gripper alone
+  ;ENDFOLD (USER INI)
+;ENDFOLD (INI)
+
+;---------------- approach ----------------
+PTP   xHome
+  $Vel_Axis[1] = 40
+  $VEL_AXIS[2]=60   ;  A2 a bit faster
+  $ACC_AXIS[1]=80
+ptp XTurned
+PTP xAbovePick  C_PTP
+  $VEL.CP=0.25          ; m/s
+LIN xAtPick
+  $OUT[7] = TRUE        ; close the gripper
+  WAIT SEC 0.3
+  WAIT FOR $IN[3]==TRUE   ; timeout 2.5 s (part present)
+LIN {X 400, Y -350, Z 400, A 180, B 0, C 180}   C_DIS
+PTP xAbovePlace
+  $vel.cp = 0.1
+Lin xAtPlace
+  $OUT[7]=FALSE
+  wait sec 0.3
+LIN xAbovePlace
+PTP xHome
+END
+"""
+# The E6POS targets in the base frame (mm, deg) and the E6AXIS ones (deg).
+E6POS = {"xAbovePick": ([400, -350, 400], [160, 10, -175]),
+         "xAtPick": ([400, -350, 260], [180, 0, 180]),
+         "xAbovePlace": ([400, 350, 400], [180, 0, 180]),
+         "xAtPlace": ([400, 350, 260], [180, 0, 180])}
+E6AXIS = {"xHome": [0, -90, 90, 0, 90, 0], "XTURNED": [25.5, -80, 100.25, 10, 60, -30]}
+
+
+def Rx(t):
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def Ry(t):
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def Rz(t):
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def kuka_R(a, b, c):
+    """KUKA's A, B, C (deg): rotations about z, then the new y, then the new x."""
+    return Rz(math.radians(a)) @ Ry(math.radians(b)) @ Rx(math.radians(c))
+
+
+def _cell(tmp_path, X_WB=None):
+    cell = tmp_path / "cell"
+    shutil.copytree(WORKCELLS / "kr6_r700_pick", cell)
+    text = (cell / "workcell.yaml").read_text()
+    if X_WB is not None:
+        moved = text.replace("X_WB: {translation: [0, 0, 0]}", X_WB)
+        assert moved != text
+        text = moved
+    (cell / "workcell.yaml").write_text(text + EQUIPMENT)
+    return cell
+
+
+def _pair(folder, src, dat=None, stem="pick"):
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / f"{stem}.src").write_text(src)
+    if dat is not None:
+        (folder / f"{stem}.dat").write_text(dat)
+    return folder / f"{stem}.src"
+
+
+@pytest.fixture(scope="module")
+def cell_dir(tmp_path_factory):
+    return _cell(tmp_path_factory.mktemp("krl"))
+
+
+@pytest.fixture(scope="module")
+def scene(cell_dir):
+    from crobots_drake.workcell.config import load_workcell
+    from crobots_drake.workcell.scene import MakeScene
+    return MakeScene(workcell=load_workcell(cell_dir))
+
+
+def _resolved(scene, program_path):
+    from crobots_drake.program import load_program, resolve_program
+    return resolve_program(program=load_program(program_path), scene=scene)
+
+
+def _main(capsys, *argv):
+    """The CLI in-process: (exit status, stdout, stderr)."""
+    try:
+        status = cli.main([str(a) for a in argv])
+    except SystemExit as e:
+        status = e.code
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+# -- conventions ----------------------------------------------------------
+def test_kuka_abc_is_drakes_roll_pitch_yaw_c_b_a():
+    from pydrake.math import RollPitchYaw
+    from crobots_drake.importers.krl_program import kuka_rotation
+    rng = np.random.default_rng(15)
+    for a, b, c in rng.uniform(-180, 180, size=(50, 3)) * [1, 0.5, 1]:
+        R = kuka_R(a, b, c)
+        np.testing.assert_allclose(kuka_rotation(a, b, c), R, atol=1e-12)
+        drake = RollPitchYaw(np.radians([c, b, a])).ToRotationMatrix().matrix()
+        np.testing.assert_allclose(drake, R, atol=1e-12)
+    # KUKA's "tool down" {A 180, B 0, C 180} is Ry(180 deg): the cell's rpy_deg [0, 180, 0].
+    np.testing.assert_allclose(kuka_rotation(180, 0, 180), Ry(math.pi), atol=1e-12)
+    # A 90 alone turns x onto y (about z); C 90 alone turns y onto z (about x).
+    np.testing.assert_allclose(kuka_rotation(90, 0, 0) @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(kuka_rotation(0, 0, 90) @ [0, 1, 0], [0, 0, 1], atol=1e-12)
+
+
+# -- the hand-written pair -------------------------------------------------
+def test_hand_pair_reads_and_maps(tmp_path, cell_dir, scene):
+    """Every instruction in order; TCP poses = the E6POS values by hand; E6AXIS values
+    through the KUKA convention; speeds, tool, load, I/O and the notes."""
+    from crobots_drake.program import tcp_rotation_W
+    src = _pair(tmp_path, HAND_SRC, HAND_DAT)
+    out = tmp_path / "program.yaml"
+    proc = crobots("import", src, "--cell", cell_dir, "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    program = yaml.safe_load(out.read_text())
+    ins = program["instructions"]
+    kinds = [next(iter(i)) for i in ins]
+    assert kinds == ["tool", "payload", "moveabsj", "moveabsj", "movej", "movel", "set_output",
+                     "wait", "wait_input", "movel", "movej", "movel", "set_output", "wait",
+                     "movel", "moveabsj"]
+    assert ins[0] == {"tool": "default"} and ins[1] == {"payload": "none"}
+    # PTP speeds: the smallest $VEL_AXIS/$ACC_AXIS in force; none set: 1.0.
+    assert [i["speed"] for i in ins if "moveabsj" in i or "movej" in i] == [1.0, 0.4, 0.4, 0.4,
+                                                                            0.4]
+    assert [i.get("tcp_speed_mm_s") for i in ins if "movel" in i] == [250.0, 250.0, 100.0, 100.0]
+    assert ins[6] == {"set_output": {"name": "gripper_close", "value": True}}
+    assert ins[8] == {"wait_input": {"name": "part_present", "value": True, "timeout": 2.5}}
+    assert ins[12] == {"set_output": {"name": "gripper_close", "value": False}}
+    assert [i["wait"] for i in ins if "wait" in i] == [0.3, 0.3]
+    err = proc.stderr
+    assert "approximation C_PTP treated as a stop" in err and "line 26" in err
+    assert "approximation C_DIS treated as a stop" in err and "line 32" in err
+    assert "BAS(#INITMOV,0) ignored" in err and "FDAT FP1" in err and "INT counter" in err
+    assert "smallest $VEL_AXIS/$ACC_AXIS" in err
+    assert "S 'B010', T 'B100010'" in out.read_text()
+    # Resolved: the cell's forward kinematics at crobots' IK gives the E6POS poses.
+    resolved = _resolved(scene, out)
+    for i in resolved.instructions:
+        if i.kind in ("movej", "movel") and i.target in E6POS:
+            p_mm, abc = E6POS[i.target]
+            np.testing.assert_allclose(scene.p_WTcp(i.q), np.array(p_mm) * 1e-3, atol=1e-6)
+            np.testing.assert_allclose(tcp_rotation_W(scene, i.q), kuka_R(*abc), atol=1e-6)
+        if i.kind == "moveabsj":
+            np.testing.assert_allclose(scene.robot.convention.to_controller(i.q),
+                                       np.radians(E6AXIS[i.target]), atol=1e-12)
+    inline = [i for i in resolved.instructions if i.target == "line32"][0]
+    np.testing.assert_allclose(scene.p_WTcp(inline.q), [0.4, -0.35, 0.4], atol=1e-6)
+
+
+def test_hand_pair_verifies_and_one_into_the_table_fails(tmp_path, cell_dir):
+    """`crobots verify` exit 0; the same with LIN xAtPick 150 mm lower (the gripper tip
+    50 mm into the 200 mm pick table) exit 1, the table named."""
+    src = _pair(tmp_path / "ok", HAND_SRC, HAND_DAT)
+    out = tmp_path / "ok.yaml"
+    assert crobots("import", src, "--cell", cell_dir, "-o", out).returncode == 0
+    ok = crobots("verify", cell_dir, out, "--out", tmp_path / "rep_ok")
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    bad_dat = HAND_DAT.replace("{x 400, y -350, z 260,", "{x 400, y -350, z 150,")
+    assert bad_dat != HAND_DAT
+    src = _pair(tmp_path / "bad", HAND_SRC, bad_dat)
+    out = tmp_path / "bad.yaml"
+    assert crobots("import", src, "--cell", cell_dir, "-o", out).returncode == 0
+    bad = crobots("verify", cell_dir, out, "--out", tmp_path / "rep_bad")
+    assert bad.returncode == 1, bad.stdout + bad.stderr
+    assert "pick_table" in bad.stdout + bad.stderr
+
+
+def test_base_frame_and_a_moved_cell(tmp_path):
+    """$BASE a FRAME {X 100, Y 0, Z 50, A 90, B 0, C 0}, cell X_WB = [Rz(30 deg) | t]:
+    xyz = R_WB (R_BBase p + t_BBase) + t_WB and R_WT = R_WB R_BBase R(A, B, C)."""
+    cell = _cell(tmp_path, "X_WB: {translation: [0.5, -0.2, 0.1], rotation: !Rpy {deg: [0, 0, 30]}}")
+    src = ("DEF moved()\n  $BASE={X 100,Y 0,Z 50,A 90,B 0,C 0}\n"
+           "  LIN {X 300,Y 20,Z 250,A 180,B 0,C 180}\n  $BASE = $NULLFRAME\n"
+           "  LIN {X 300,Y 20,Z 250,A 180,B 0,C 180}\nEND\n")
+    text, notes = import_program(path=_pair(tmp_path / "p", src, stem="moved"), workcell=cell)
+    points = yaml.safe_load(text)["points"]
+    R_WB, p_WB = Rz(math.radians(30)), np.array([0.5, -0.2, 0.1])
+    R_BBase, p_BBase = Rz(math.radians(90)), np.array([0.1, 0, 0.05])
+    p = np.array([0.3, 0.02, 0.25])
+    from crobots_drake.orientation import rotation_from_quat
+    np.testing.assert_allclose(points["line3"]["xyz"], R_WB @ (R_BBase @ p + p_BBase) + p_WB,
+                               atol=1e-12)
+    np.testing.assert_allclose(rotation_from_quat(points["line3"]["quat"]),
+                               R_WB @ R_BBase @ Ry(math.pi), atol=1e-12)
+    np.testing.assert_allclose(points["line5"]["xyz"], R_WB @ p + p_WB, atol=1e-12)
+    assert any("$BASE {X 100,Y 0,Z 50,A 90,B 0,C 0} (line 2) mapped" in n for n in notes)
+
+
+def test_named_tool_and_payload(tmp_path, cell_dir):
+    """TOOL_DATA[2] assigned in the .src = long_gripper (Z 150 mm, turned 90 deg about z):
+    tool: long_gripper; $LOAD.M 2.3 kg = its 0.8 kg + part's 1.5 kg (CoG checked:
+    (0.8 * 75 mm + 1.5 * 170 mm) / 2.3 on z); 0.8 kg again: payload none. The program
+    loads (program.load_program)."""
+    from crobots_drake.program import load_program
+    cog_z = (0.8 * 75 + 1.5 * 170) / 2.3
+    src = ("DEF tools()\n  TOOL_DATA[2]={X 0,Y 0,Z 150,A 90,B 0,C 0}\n  BAS(#TOOL,2)\n"
+           f"  $LOAD.M=2.3\n  $LOAD.CM={{X 0,Y 0,Z {cog_z!r},A 0,B 0,C 0}}\n"
+           "  WAIT SEC 0.1\n  $LOAD={M 0.8}\n  $TOOL=tGripper\n  $LOAD={M 0.5}\n"
+           "  $LOAD={M 1.5}\nEND\n")
+    dat = "DEFDAT tools\n  DECL FRAME tGripper={X 0,Y 0,Z 100,A 0,B 0,C 0}\nENDDAT\n"
+    path = _pair(tmp_path, src, dat, stem="tools")
+    text, notes = import_program(path=path, workcell=cell_dir)
+    ins = yaml.safe_load(text)["instructions"]
+    assert ins == [{"tool": "long_gripper"}, {"payload": "part"}, {"wait": 0.1},
+                   {"payload": "none"}, {"tool": "default"}, {"payload": "none"},
+                   {"payload": "part"}]
+    assert "the payload alone" in text and "the tool and the payload" in text
+    out = tmp_path / "tools.yaml"
+    out.write_text(text)
+    load_program(out)
+    wrong = src.replace(f"Z {cog_z!r}", "Z 120")
+    with pytest.raises(ProgramError, match=r"tools\.src:4: .*\$LOAD\.CM .* not the centre"):
+        import_program(path=_pair(tmp_path, wrong, dat, stem="tools"), workcell=cell_dir)
+
+
+def test_e6pos_form_round_trip(tmp_path, cell_dir, scene):
+    """The cell's program written in issue 15's E6POS form (E6POS of the resolved TCP
+    poses with A, B, C from Drake's RollPitchYaw, E6AXIS of its joint point,
+    BAS(#INITMOV,0), $TOOL/$BASE/$LOAD, $VEL_AXIS/$ACC_AXIS, $VEL.CP, $OUT, WAIT SEC)
+    reads back to the same instructions and resolved poses (1e-6 m, 1e-6 rad)."""
+    from pydrake.math import RollPitchYaw, RotationMatrix
+    from crobots_drake.program import tcp_rotation_W
+    original = _resolved(scene, WORKCELLS / "kr6_r700_pick" / "program.yaml")
+    dat = ["DEFDAT pick_e6 PUBLIC"]
+    src = ["DEF pick_e6()", "BAS(#INITMOV,0)", "$TOOL={X 0,Y 0,Z 100,A 0,B 0,C 0}",
+           "$BASE=$NULLFRAME", "$LOAD={M 0.5,CM {X 0,Y 0,Z 50,A 0,B 0,C 0},J {X 0,Y 0,Z 0}}"]
+    for i in original.instructions:
+        if i.kind == "wait":
+            src += ["$OUT[7]=TRUE", f"WAIT SEC {i.wait!r}"]
+            continue
+        name = f"X{i.target}{i.index}"
+        if i.kind == "movej" and i.target == "turned":
+            axes = np.degrees(scene.robot.convention.to_controller(i.q))
+            dat.append(f"DECL E6AXIS {name}={{" + ",".join(
+                f"A{k + 1} {float(v)!r}" for k, v in enumerate(axes)) + "}")
+        else:
+            p = [float(v) for v in scene.p_WTcp(i.q) * 1e3]
+            rpy = [float(v) for v in np.degrees(RollPitchYaw(RotationMatrix(tcp_rotation_W(scene, i.q))).vector())]
+            status = int(scene.kinematics.kuka_status(i.q)) if hasattr(
+                scene.kinematics, "kuka_status") else 2
+            dat.append(f"DECL E6POS {name}={{X {p[0]!r},Y {p[1]!r},Z {p[2]!r},A {rpy[2]!r},"
+                       f"B {rpy[1]!r},C {rpy[0]!r},S {status},T 0,E1 0,E2 0,E3 0,E4 0,E5 0,"
+                       "E6 0}")
+        if i.kind == "movel":
+            src += [f"$VEL.CP={0.1 * i.speed!r}", f"LIN {name}"]
+        else:
+            src += [f"$VEL_AXIS[{k}]=100" for k in range(1, 7)]
+            src += [f"$ACC_AXIS[{k}]=100" for k in range(1, 7)] + [f"PTP {name}"]
+    dat.append("ENDDAT")
+    src.append("END")
+    path = _pair(tmp_path, "\n".join(src) + "\n", "\n".join(dat) + "\n", stem="pick_e6")
+    out = tmp_path / "e6.yaml"
+    proc = crobots("import", path, "--cell", cell_dir, "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    after = [i for i in _resolved(scene, out).instructions]
+    assert [i.kind for i in after[:2]] == ["tool", "payload"]
+    moves = [i for i in after[2:] if i.kind != "set_output"]
+    assert len(moves) == len(original.instructions)
+    for a, b in zip(moves, original.instructions):
+        want = {"home": "movej", "wait": "wait"}.get(b.kind, b.kind)
+        if b.target == "turned":
+            want = "moveabsj"
+        assert a.kind == want, (a.kind, b.kind)
+        if b.kind == "wait":
+            assert a.wait == b.wait
+            continue
+        np.testing.assert_allclose(scene.p_WTcp(a.q), scene.p_WTcp(b.q), atol=1e-6)
+        np.testing.assert_allclose(tcp_rotation_W(scene, a.q), tcp_rotation_W(scene, b.q),
+                                   atol=1e-6)
+        if b.kind == "movel":
+            assert a.tcp_speed == pytest.approx(0.1 * b.speed)
+
+
+def test_round_trip_of_crobots_krl_export(tmp_path, cell_dir, scene):
+    """Export the cell to KRL (today's joint-target form: E6AXIS, the pair check, C_PTP
+    via points) and import it back: every move a PTP to an E6AXIS (moveabsj), the
+    original targets to 1e-6 rad among them in order, the same waits."""
+    original = tmp_path / "original.yaml"
+    shutil.copy(WORKCELLS / "kr6_r700_pick" / "program.yaml", original)
+    src = tmp_path / "pick.src"
+    export = crobots("export", WORKCELLS / "kr6_r700_pick", original, "--format", "krl",
+                     "-o", src, "--force")
+    assert export.returncode == 0, export.stderr
+    imported = tmp_path / "imported.yaml"
+    proc = crobots("import", src, "--cell", cell_dir, "-o", imported)
+    assert proc.returncode == 0, proc.stderr
+    before = _resolved(scene, original).instructions
+    after = _resolved(scene, imported).instructions
+    text = src.read_text()
+    if "E6POS" not in text:   # the joint-target form: via points XV<k>_<j> in between
+        after = [i for i in after if not (i.target or "").startswith("XV")]
+        assert [i.kind for i in after] == ["wait" if i.kind == "wait" else "moveabsj"
+                                           for i in before]
+        assert "pair check" in proc.stderr
+    assert len(after) == len(before)
+    for a, b in zip(after, before):
+        if b.kind == "wait":
+            assert a.wait == b.wait
+        else:
+            np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+
+
+# -- refusals --------------------------------------------------------------
+DAT = ("DEFDAT p\n  DECL E6POS p1={X 400,Y 0,Z 400,A 180,B 0,C 180}\n"
+       "  DECL E6AXIS j1={A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\n"
+       "  DECL INT n=0\nENDDAT\n")
+
+
+def _src(*body):
+    return "DEF p()\n" + "".join(f"  {line}\n" for line in body) + "END\n"
+
+
+@pytest.mark.parametrize("src, line, construct", [
+    (_src("PTP_REL {A1 10}"), 2, "PTP_REL"),
+    (_src("LIN_REL {X 10}"), 2, "LIN_REL"),
+    (_src("CIRC p1, p1"), 2, "CIRC"),
+    (_src("SPLINE", "SPL p1", "ENDSPLINE"), 2, "SPLINE"),
+    (_src("LOOP", "PTP p1", "ENDLOOP"), 2, "LOOP"),
+    (_src("FOR n=1 TO 3", "PTP p1", "ENDFOR"), 2, "FOR"),
+    (_src("WHILE TRUE", "ENDWHILE"), 2, "WHILE"),
+    (_src("IF $IN[1] THEN", "PTP p1", "ENDIF"), 2, "IF"),
+    (_src("PTP p1", "GOTO again"), 3, "GOTO"),
+    (_src("again:", "PTP p1"), 2, "label again:"),
+    (_src("SWITCH n", "ENDSWITCH"), 2, "SWITCH"),
+    (_src("HALT"), 2, "HALT"),
+    (_src("my_sub()"), 2, "my_sub: not read"),
+    (_src("PTP base1:p1"), 2, "geometric operator ':'"),
+    (_src("LIN p2"), 2, "unknown target 'p2'"),
+    (_src("LIN j1"), 2, "LIN takes a Cartesian target"),
+    (_src("PTP {X 400, Y 0, Z 400}"), 2, "E6POS without A, B, C"),
+    (_src("PTP n"), 2, "n is a INT"),
+    (_src("n=2"), 2, "assignment to n is not read"),
+    (_src("$OV_PRO=50"), 2, "assignment to $OV_PRO is not read"),
+    (_src("PTP p1 C_SPL"), 2, "'C_SPL' is not read"),
+    (_src("WAIT FOR $IN[3]"), 2, "no timeout"),
+    (_src("WAIT FOR $TIMER_FLAG[1]"), 2, "WAIT FOR $TIMER_FLAG[1]: not read"),
+    (_src("WAIT SEC t"), 2, "WAIT SEC: 't' is not a number"),
+    (_src("BAS(#PTP_PARAMS,100)"), 2, "BAS(#PTP_PARAMS,100): not read"),
+    (_src("$TOOL=TOOL_DATA[1]"), 2, "TOOL_DATA[1] has no value in these files"),
+    (_src("$OUT[1]=n"), 2, "$OUT takes TRUE or FALSE"),
+    (_src("PULSE($OUT[1],TRUE,0.5)"), 2, "PULSE"),
+    (_src("TRIGGER WHEN DISTANCE=0 DELAY=0 DO $OUT[1]=TRUE"), 2, "TRIGGER"),
+    (_src("$VEL_AXIS[1]=150"), 2, "150 % must be in (0, 100]"),
+    (_src("PTP p1") + "DEF sub()\nEND\n", 4, "only the main routine is read"),
+    ("DEF p()\n  PTP p1\n", 2, "no END"),
+    (_src("PTP p1", "DECL E6POS p9"), 3, "DECL after the first statement"),
+])
+def test_refusals_name_file_line_and_construct(tmp_path, cell_dir, capsys, src, line, construct):
+    path = _pair(tmp_path, src, DAT, stem="p")
+    status, _, err = _main(capsys, "import", path, "--cell", cell_dir, "-o", tmp_path / "o.yaml")
+    assert status == 2, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert f"{path}:{line}: " in err, err
+    assert construct in err, err
+    assert not (tmp_path / "o.yaml").exists()
+
+
+@pytest.mark.parametrize("body, construct", [
+    ("$TOOL={X 0,Y 0,Z 120,A 0,B 0,C 0}", "the tool {X 0,Y 0,Z 120,A 0,B 0,C 0} = {X 0, Y 0, "
+     "Z 120, A 0, B 0, C 0} (mm, deg) is none of the cell's tools"),
+    ("$OUT[9]=TRUE", "$OUT[9] is not one of the cell's outputs (numbers: gripper_close 7)"),
+    ("WAIT FOR $IN[4]==FALSE ; timeout 1 s", "$IN[4] is not one of the cell's inputs"),
+    ("$LOAD.M=3.3", "$LOAD.M 3.3 kg matches no payload of the cell"),
+    ("$VEL.CP=20", "$VEL.CP 20 m/s must be in (0, 10] m/s"),
+])
+def test_cell_refusals_name_the_line_and_what(tmp_path, cell_dir, capsys, body, construct):
+    src = _src(body, "LIN p1")
+    path = _pair(tmp_path, src, DAT, stem="p")
+    status, _, err = _main(capsys, "import", path, "--cell", cell_dir, "-o", tmp_path / "o.yaml")
+    assert status == 2, err
+    assert f"{path}:2: " in err and construct in err, err
+
+
+def test_a_bad_dat_is_named(tmp_path, cell_dir, capsys):
+    dat = DAT.replace("A 180,B 0,C 180}", "A 180,B 0,C 180")
+    path = _pair(tmp_path, _src("PTP p1"), dat, stem="p")
+    status, _, err = _main(capsys, "import", path, "--cell", cell_dir, "-o", tmp_path / "o.yaml")
+    assert status == 2 and f"{tmp_path / 'p.dat'}:2: DECL E6POS p1: missing '}}'" in err, err
+    dat = DAT.replace("  DECL INT n=0\n", "  PTP p1\n")
+    path = _pair(tmp_path, _src("PTP p1"), dat, stem="p")
+    status, _, err = _main(capsys, "import", path, "--cell", cell_dir, "-o", tmp_path / "o.yaml")
+    assert status == 2 and f"{tmp_path / 'p.dat'}:4: PTP: only declarations" in err, err
+
+
+def test_a_failed_import_keeps_the_old_output(tmp_path, cell_dir):
+    path = _pair(tmp_path, _src("CIRC p1, p1"), DAT, stem="p")
+    out = tmp_path / "program.yaml"
+    out.write_text("old program\n")
+    proc = crobots("import", path, "--cell", cell_dir, "-o", out)
+    err = assert_one_line_error(proc, 2)
+    assert f"{path}:2: CIRC" in err
+    assert out.read_text() == "old program\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.dat", "p.src", "program.yaml"]
+
+
+def test_declarations_in_the_src_and_no_dat(tmp_path, cell_dir):
+    """No .dat: DECL in the .src's declaration section, a value assigned, an inline AXIS."""
+    src = ("DEF nodat()\n  DECL E6POS pA\n  DECL GLOBAL AXIS jA\n"
+           "  pA={X 400,Y 0,Z 400,A 180,B 0,C 180}\n  jA={A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\n"
+           "  PTP jA\n  LIN pA\n  PTP {AXIS: A1 10,A2 -90,A3 90,A4 0,A5 90,A6 0}\nEND\n")
+    program = parse_krl(src, path="nodat.src")
+    assert [s.kind for s in program.steps] == ["ptp", "lin", "ptp"]
+    assert program.steps[2].target.fields["A1"] == 10.0
+    text, notes = import_program(path=_pair(tmp_path, src, stem="nodat"), workcell=cell_dir)
+    data = yaml.safe_load(text)
+    assert data["points"]["pA"]["xyz"] == pytest.approx([0.4, 0.0, 0.4], abs=1e-12)
+    assert [next(iter(i)) for i in data["instructions"]] == ["moveabsj", "movel", "moveabsj"]
+    assert any("no $TOOL set" in n for n in notes)
+    assert any("LIN without $VEL.CP" in n for n in notes)
