@@ -309,68 +309,94 @@ def test_named_tool_and_payload(tmp_path, cell_dir):
         import_program(path=_pair(tmp_path, wrong, dat, stem="tools"), workcell=cell_dir)
 
 
+def _same_targets(scene, after, before, text):
+    """after (imported, resolved) against before (the original): the same waits, TCP
+    poses to 1e-6 m / 1e-6 rad and joint targets to 1e-6 rad."""
+    from crobots_drake.program import tcp_rotation_W
+    assert len(after) == len(before), ([i.kind for i in after], [i.kind for i in before])
+    for a, b in zip(after, before):
+        if b.kind in ("wait", "wait_input"):
+            assert a.kind == b.kind and a.wait == pytest.approx(b.wait, abs=1e-12)
+            continue
+        assert a.kind in ("moveabsj", "movej", "movel"), a.kind
+        if b.kind == "movel" and "E6POS" in text:
+            assert a.kind == "movel"
+        np.testing.assert_allclose(scene.p_WTcp(a.q), scene.p_WTcp(b.q), atol=1e-6)
+        np.testing.assert_allclose(tcp_rotation_W(scene, a.q), tcp_rotation_W(scene, b.q),
+                                   atol=1e-6)
+        np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+
+
 def test_e6pos_form_round_trip(tmp_path, cell_dir, scene):
-    """The cell's program written in issue 15's E6POS form (E6POS of the resolved TCP
-    poses with A, B, C from Drake's RollPitchYaw, E6AXIS of its joint point,
-    BAS(#INITMOV,0), $TOOL/$BASE/$LOAD, $VEL_AXIS/$ACC_AXIS, $VEL.CP, $OUT, WAIT SEC)
-    reads back to the same instructions and resolved poses (1e-6 m, 1e-6 rad)."""
+    """The cell's program written in issue 15's E6POS form, as crobots' new KRL writer
+    spells it (DECL FRAME TOOL_default, DECL LOAD, $BASE={...}, $TOOL/$LOAD by name,
+    BAS(#INITMOV,0), E6POS of the resolved TCP poses with A, B, C from Drake's
+    RollPitchYaw, an E6AXIS, $VEL_AXIS/$ACC_AXIS, $VEL.CP, $OUT, WAIT SEC and a
+    wait_input bounded by $TIMER[1]) reads back to the same instructions, poses and
+    speeds (1e-6 m, 1e-6 rad)."""
     from pydrake.math import RollPitchYaw, RotationMatrix
     from crobots_drake.program import tcp_rotation_W
-    original = _resolved(scene, WORKCELLS / "kr6_r700_pick" / "program.yaml")
-    dat = ["DEFDAT pick_e6 PUBLIC"]
-    src = ["DEF pick_e6()", "BAS(#INITMOV,0)", "$TOOL={X 0,Y 0,Z 100,A 0,B 0,C 0}",
-           "$BASE=$NULLFRAME", "$LOAD={M 0.5,CM {X 0,Y 0,Z 50,A 0,B 0,C 0},J {X 0,Y 0,Z 0}}"]
-    for i in original.instructions:
+    original = _resolved(scene, WORKCELLS / "kr6_r700_pick" / "program.yaml").instructions
+    dat = ["DEFDAT pick_e6 PUBLIC", "DECL FRAME TOOL_default={X 0.0, Y 0.0, Z 100.0, A 0.0, "
+           "B 0.0, C 0.0}", "DECL LOAD LOAD_default={M 0.5, CM {X 0.0, Y 0.0, Z 50.0, A 0.0, "
+           "B 0.0, C 0.0}, J {X 0.0, Y 0.0, Z 0.0}}"]
+    src = ["DEF pick_e6()", "BAS(#INITMOV,0)", "$BASE={X 0.0, Y 0.0, Z 0.0, A 0.0, B 0.0, C 0.0}",
+           "$TOOL=TOOL_default", "$LOAD=LOAD_default"]
+    waits = 0
+    for i in original:
         if i.kind == "wait":
-            src += ["$OUT[7]=TRUE", f"WAIT SEC {i.wait!r}"]
+            waits += 1
+            if waits == 1:
+                src += ["$OUT[7]=TRUE", f"WAIT SEC {i.wait!r}"]
+            else:   # the bounded wait for an input
+                src += ["$TIMER_STOP[1]=TRUE", f"$TIMER[1]=-{round(i.wait * 1000)}",
+                        "$TIMER_STOP[1]=FALSE", "WAIT FOR ($IN[3]==TRUE) OR $TIMER_FLAG[1]",
+                        "$TIMER_STOP[1]=TRUE"]
             continue
         name = f"X{i.target}{i.index}"
         if i.kind == "movej" and i.target == "turned":
             axes = np.degrees(scene.robot.convention.to_controller(i.q))
-            dat.append(f"DECL E6AXIS {name}={{" + ",".join(
+            dat.append(f"DECL E6AXIS {name}={{" + ", ".join(
                 f"A{k + 1} {float(v)!r}" for k, v in enumerate(axes)) + "}")
         else:
             p = [float(v) for v in scene.p_WTcp(i.q) * 1e3]
-            rpy = [float(v) for v in np.degrees(RollPitchYaw(RotationMatrix(tcp_rotation_W(scene, i.q))).vector())]
-            status = int(scene.kinematics.kuka_status(i.q)) if hasattr(
-                scene.kinematics, "kuka_status") else 2
-            dat.append(f"DECL E6POS {name}={{X {p[0]!r},Y {p[1]!r},Z {p[2]!r},A {rpy[2]!r},"
-                       f"B {rpy[1]!r},C {rpy[0]!r},S {status},T 0,E1 0,E2 0,E3 0,E4 0,E5 0,"
-                       "E6 0}")
+            rpy = [float(v) for v in np.degrees(
+                RollPitchYaw(RotationMatrix(tcp_rotation_W(scene, i.q))).vector())]
+            dat.append(f"DECL E6POS {name}={{X {p[0]!r}, Y {p[1]!r}, Z {p[2]!r}, A {rpy[2]!r}, "
+                       f"B {rpy[1]!r}, C {rpy[0]!r}, S 2, T 10, E1 0.0, E2 0.0, E3 0.0, "
+                       "E4 0.0, E5 0.0, E6 0.0}")
         if i.kind == "movel":
             src += [f"$VEL.CP={0.1 * i.speed!r}", f"LIN {name}"]
         else:
-            src += [f"$VEL_AXIS[{k}]=100" for k in range(1, 7)]
-            src += [f"$ACC_AXIS[{k}]=100" for k in range(1, 7)] + [f"PTP {name}"]
+            src += [f"$VEL_AXIS[{k}]={50 + k}" for k in range(1, 7)]
+            src += [f"$ACC_AXIS[{k}]={70 + k}" for k in range(1, 7)] + [f"PTP {name}"]
     dat.append("ENDDAT")
     src.append("END")
     path = _pair(tmp_path, "\n".join(src) + "\n", "\n".join(dat) + "\n", stem="pick_e6")
     out = tmp_path / "e6.yaml"
     proc = crobots("import", path, "--cell", cell_dir, "-o", out)
     assert proc.returncode == 0, proc.stderr
-    after = [i for i in _resolved(scene, out).instructions]
-    assert [i.kind for i in after[:2]] == ["tool", "payload"]
+    after = _resolved(scene, out).instructions
+    assert [(i.kind, i.tool, i.payload) for i in after[:2]] == [("tool", "default", None),
+                                                                ("payload", "default", None)]
+    assert after[after.index(next(i for i in after if i.kind == "set_output"))].signal == (
+        "gripper_close", True)
     moves = [i for i in after[2:] if i.kind != "set_output"]
-    assert len(moves) == len(original.instructions)
-    for a, b in zip(moves, original.instructions):
-        want = {"home": "movej", "wait": "wait"}.get(b.kind, b.kind)
-        if b.target == "turned":
-            want = "moveabsj"
-        assert a.kind == want, (a.kind, b.kind)
-        if b.kind == "wait":
-            assert a.wait == b.wait
-            continue
-        np.testing.assert_allclose(scene.p_WTcp(a.q), scene.p_WTcp(b.q), atol=1e-6)
-        np.testing.assert_allclose(tcp_rotation_W(scene, a.q), tcp_rotation_W(scene, b.q),
-                                   atol=1e-6)
+    before = [i for i in original]
+    before[[k for k, i in enumerate(before) if i.kind == "wait"][1]].kind = "wait_input"
+    _same_targets(scene, moves, before, "E6POS")
+    for a, b in zip(moves, before):
         if b.kind == "movel":
-            assert a.tcp_speed == pytest.approx(0.1 * b.speed)
+            assert a.tcp_speed == pytest.approx(0.1 * b.speed, abs=1e-15)
+        elif b.is_move:
+            assert a.speed == 0.51          # the smallest of $VEL_AXIS 51..56, $ACC_AXIS 71..76
 
 
 def test_round_trip_of_crobots_krl_export(tmp_path, cell_dir, scene):
-    """Export the cell to KRL (today's joint-target form: E6AXIS, the pair check, C_PTP
-    via points) and import it back: every move a PTP to an E6AXIS (moveabsj), the
-    original targets to 1e-6 rad among them in order, the same waits."""
+    """Export the cell to KRL with crobots and import it back: the original targets in
+    order (1e-6 rad, poses to 1e-6 m), the same waits. Today's joint-target form:
+    every move a PTP to an E6AXIS (moveabsj), via points XV<k>_<j> between, the pair
+    check read; the E6POS form: tool and load set at the start."""
     original = tmp_path / "original.yaml"
     shutil.copy(WORKCELLS / "kr6_r700_pick" / "program.yaml", original)
     src = tmp_path / "pick.src"
@@ -380,20 +406,14 @@ def test_round_trip_of_crobots_krl_export(tmp_path, cell_dir, scene):
     imported = tmp_path / "imported.yaml"
     proc = crobots("import", src, "--cell", cell_dir, "-o", imported)
     assert proc.returncode == 0, proc.stderr
+    assert "pair check" in proc.stderr
     before = _resolved(scene, original).instructions
-    after = _resolved(scene, imported).instructions
+    after = [i for i in _resolved(scene, imported).instructions
+             if i.kind not in ("tool", "payload") and not (i.target or "").startswith("XV")]
     text = src.read_text()
-    if "E6POS" not in text:   # the joint-target form: via points XV<k>_<j> in between
-        after = [i for i in after if not (i.target or "").startswith("XV")]
-        assert [i.kind for i in after] == ["wait" if i.kind == "wait" else "moveabsj"
-                                           for i in before]
-        assert "pair check" in proc.stderr
-    assert len(after) == len(before)
-    for a, b in zip(after, before):
-        if b.kind == "wait":
-            assert a.wait == b.wait
-        else:
-            np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+    if "E6POS" not in text:
+        assert all(i.kind in ("wait", "moveabsj") for i in after)
+    _same_targets(scene, after, before, text)
 
 
 # -- refusals --------------------------------------------------------------

@@ -51,7 +51,7 @@ import re
 
 from crobots_drake.importers.krl_values import (
     APPROXIMATIONS, CONTROL_WORDS, IDENT, POS_TYPES, REFUSED_MOTIONS, STOPMESS, TIMEOUT_COMMENT,
-    KrlFile, KrlValue, aggregate, declaration, krl_number, parse_dat, typed_value)
+    KrlFile, KrlValue, aggregate, declaration, krl_number, load_fields, parse_dat, typed_value)
 
 
 @dataclasses.dataclass
@@ -114,6 +114,7 @@ class _Body:
         self.load = None              # a $LOAD being assigned (flushed at the next statement)
         self.pair = None              # crobots' pair check: "halt" | "endif" expected
         self.inline = 0
+        self.timers = {}              # $TIMER k -> {"ms", "running", "line", "steps"}
 
     def fail(self, line, message):
         self.file.fail(line, message)
@@ -244,23 +245,57 @@ class _Body:
                 self.fail(line, f"WAIT SEC {m.group(1)}: a time >= 0 s")
             self.steps.append(KrlStep("wait", line, code, seconds=seconds))
             return
-        m = re.fullmatch(r"WAIT\s+FOR\s+(NOT\s+)?\(?\s*\$IN\s*\[\s*(\d+)\s*\]\s*"
-                         r"(?:==\s*(TRUE|FALSE))?\s*\)?", code, re.I)
+        cond = r"(NOT\s+)?\(?\s*\$IN\s*\[\s*(\d+)\s*\]\s*(?:==\s*(TRUE|FALSE))?\s*\)?"
+        m = re.fullmatch(rf"WAIT\s+FOR\s+{cond}(?:\s+OR\s+\$TIMER_FLAG\s*\[\s*(\d+)\s*\])?",
+                         code, re.I)
         if not m:
             self.fail(line, f"{code}: not read (read: WAIT SEC <s>, WAIT FOR $IN[n], "
-                      "$IN[n]==TRUE|FALSE, NOT $IN[n])")
+                      "$IN[n]==TRUE|FALSE, NOT $IN[n], each OR $TIMER_FLAG[k])")
         value = (m.group(3) or "TRUE").upper() == "TRUE"
         if m.group(1):
             value = not value
-        t = TIMEOUT_COMMENT.search(comment or "")
-        if t is None:
-            self.fail(line, f"{code}: no timeout: crobots times a wait for an input as a wait "
-                      "of its timeout; write it after the statement as '; timeout <s> s'")
-        seconds = float(t.group(1))
-        if not (math.isfinite(seconds) and seconds >= 0):
-            self.fail(line, f"{code}: timeout {t.group(1)} s must be >= 0")
+        if m.group(4) is not None:
+            seconds = self._timer_bound(line, code, int(m.group(4)))
+        else:
+            t = TIMEOUT_COMMENT.search(comment or "")
+            if t is None:
+                self.fail(line, f"{code}: no timeout: crobots times a wait for an input as a "
+                          "wait of its timeout; bound it by a $TIMER (... OR $TIMER_FLAG[k]) "
+                          "or write '; timeout <s> s' after it")
+            seconds = float(t.group(1))
+            if not (math.isfinite(seconds) and seconds >= 0):
+                self.fail(line, f"{code}: timeout {t.group(1)} s must be >= 0")
         self.steps.append(KrlStep("wait_input", line, code, seconds=seconds,
                                   number=int(m.group(2)), value=value))
+
+    def _timer_bound(self, line, code, k):
+        """The bound (s) of ``WAIT FOR ... OR $TIMER_FLAG[k]``: timer k started at -ms."""
+        timer = self.timers.get(k)
+        if timer is None or not timer["running"] or timer["ms"] is None or timer["ms"] > 0:
+            self.fail(line, f"{code}: $TIMER[{k}] must be set to -<timeout ms> and started "
+                      f"($TIMER_STOP[{k}]=FALSE) just before the WAIT FOR")
+        if timer["steps"] != len(self.steps):
+            self.fail(line, f"{code}: $TIMER[{k}] was started (line {timer['line']}) before "
+                      "other statements: its bound is not this wait's timeout")
+        return -timer["ms"] * 1e-3
+
+    def timer(self, line, name, rhs, what):
+        m = re.fullmatch(r"\$TIMER(_STOP)?\[(\d+)\]", name)
+        k = int(m.group(2))
+        timer = self.timers.setdefault(k, {"ms": None, "running": False, "line": line,
+                                           "steps": len(self.steps)})
+        if m.group(1):
+            v = rhs.strip().upper()
+            if v not in ("TRUE", "FALSE"):
+                self.fail(line, f"{what}: $TIMER_STOP takes TRUE or FALSE")
+            if v == "FALSE" and not timer["running"]:
+                timer.update(running=True, line=line, steps=len(self.steps))
+            elif v == "TRUE":
+                timer["running"] = False
+        else:
+            if timer["running"]:
+                self.fail(line, f"{what}: setting a running $TIMER is not read (stop it first)")
+            timer["ms"] = krl_number(rhs, self.file, line, name)
 
     def bas(self, line, code):
         m = re.fullmatch(r"BAS\s*\(\s*#(\w+)\s*(?:,\s*([^)]*?))?\s*\)", code, re.I)
@@ -328,6 +363,8 @@ class _Body:
             self.steps.append(KrlStep("set_output", line, what, number=int(m.group(1)),
                                       value=v == "TRUE"))
             return
+        if re.fullmatch(r"\$TIMER(_STOP)?\[\d+\]", name):
+            return self.timer(line, name, rhs, what)
         if name in ("$TOOL", "$BASE"):
             system = name[1:] + "_DATA"
             frame = self.frame(rhs, line, name, system)
@@ -359,17 +396,7 @@ class _Body:
         self.fail(line, f"assignment to {lhs.strip()} is not read")
 
     def _load_fields(self, fields, line, what):
-        extra = sorted(set(fields) - {"M", "CM", "J"})
-        if extra or "M" not in fields or not isinstance(fields["M"], float):
-            self.fail(line, f"{what}: a load is {{M kg, CM {{X,Y,Z,A,B,C}} mm/deg, J {{X,Y,Z}} "
-                      "kg m2}}" + (f" (not {', '.join(extra)})" if extra else ""))
-        load = {"M": fields["M"], "CM": None, "J": None}
-        for k in ("CM", "J"):
-            if k in fields:
-                if not isinstance(fields[k], tuple):
-                    self.fail(line, f"{what}: {k} is an aggregate")
-                load[k] = fields[k][1]
-        return load
+        return load_fields(fields, self.file, line, what)
 
     def _load(self, line, name, rhs, what):
         if name == "$LOAD" and self.load is not None:
@@ -383,6 +410,13 @@ class _Body:
                               "(the controller's $config.dat is not read)")
                 self.load = dict(self.data[key], line=line, krl=what)
                 return
+            declared = self.values.get(rhs.strip().lower())
+            if declared is not None and declared.kind == "load":
+                self.load = dict(declared.fields, line=line, krl=what)
+                return
+            if not rhs.strip().startswith("{"):
+                self.fail(line, f"{what}: not a LOAD aggregate, a declared LOAD or "
+                          "LOAD_DATA[n]")
             _, fields = aggregate(rhs, self.file, line, name)
             self.load = dict(self._load_fields(fields, line, name), line=line, krl=what)
             return

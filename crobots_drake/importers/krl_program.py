@@ -145,7 +145,8 @@ class _Mapper:
         if any(v != 0.0 for v in ext.values()):
             raise ProgramError(f"{value.where()}: {value.dtype} {value.name}: external axes "
                                f"{_nums(ext)} must be 0 (the cell has none)")
-        base = "$NULLFRAME" if self.X_BBase is None else "the $BASE in force"
+        base = "$NULLFRAME (no $BASE set)" if self.X_BBase is None else (
+            f"$BASE={self.base_source}")
         comment = (f"{value.dtype} {value.name} ({Path(value.file).name}:{value.line}): "
                    f"{_nums(pose)} (mm, deg) in {base}; {_status(value)}")
         return {"xyz": [float(v) for v in X_WT.translation()],
@@ -291,11 +292,11 @@ class _Mapper:
                 self.instructions.append(ImportedInstruction(
                     {"tool": self.tool}, f"{step.krl}, line {step.line}"))
             elif step.kind == "base":
-                if step.target is None:
-                    from pydrake.math import RigidTransform
-                    self.X_BBase = RigidTransform()
-                else:
-                    self.X_BBase = frame_transform(step.target)
+                from pydrake.math import RigidTransform
+                self.X_BBase = (RigidTransform() if step.target is None
+                                else frame_transform(step.target))
+                self.base_source = step.source
+                if not self.X_BBase.IsNearlyEqualTo(RigidTransform(), 1e-12):
                     self.mapped_bases.append(f"{step.source} (line {step.line})")
             else:
                 name, reading = self.match_load(step)

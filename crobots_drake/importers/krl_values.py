@@ -17,7 +17,7 @@ IDENT = r"[A-Za-z_$][A-Za-z0-9_$]*"
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 POS_TYPES = ("E6POS", "POS")
 AXIS_TYPES = ("E6AXIS", "AXIS")
-READ_TYPES = (*POS_TYPES, *AXIS_TYPES, "FRAME", "BOOL")
+READ_TYPES = (*POS_TYPES, *AXIS_TYPES, "FRAME", "LOAD", "BOOL")
 POSE_KEYS = ("X", "Y", "Z", "A", "B", "C")
 AXIS_KEYS = tuple(f"A{i}" for i in range(1, 7))
 EXTERNAL_KEYS = tuple(f"E{i}" for i in range(1, 7))
@@ -164,7 +164,7 @@ def typed_value(dtype, fields, *, name, file, line, what):
         kind, need, allowed = "frame", POSE_KEYS, set(POSE_KEYS)
     else:
         file.fail(line, f"{what}: the aggregate's type {dtype or '(none)'} is not read "
-                  f"(read: {', '.join(READ_TYPES[:-1])})")
+                  f"(read: {', '.join(READ_TYPES[:-2])})")
     missing = [k for k in need if k not in keys]
     if missing:
         file.fail(line, f"{what}: {dtype} without {', '.join(missing)} (a partial target takes "
@@ -214,11 +214,32 @@ def declaration(file, line, code, values, notes):
     if value is None:
         values[key] = KrlValue("unset", dtype, ident, {}, file.path, line)
         return True
+    if dtype == "LOAD":
+        values[key] = KrlValue("load", dtype, ident, load_fields(
+            aggregate(value, file, line, what)[1], file, line, what), file.path, line)
+        return True
     adtype, fields = aggregate(value, file, line, what)
     if adtype and adtype != dtype:
         file.fail(line, f"{what}: the value is a {adtype} aggregate")
     values[key] = typed_value(dtype, fields, name=ident, file=file, line=line, what=what)
     return True
+
+
+def load_fields(fields, file, line, what):
+    """A KRL LOAD aggregate -> {"M": kg, "CM": {X..C} or None, "J": {X, Y, Z} or None}."""
+    extra = sorted(set(fields) - {"M", "CM", "J"})
+    if extra or "M" not in fields or not isinstance(fields["M"], float):
+        file.fail(line, f"{what}: a load is {{M kg, CM {{X,Y,Z,A,B,C}} mm/deg, J {{X,Y,Z}} "
+                  "kg m2}" + (f" (not {', '.join(extra)})" if extra else ""))
+    if fields["M"] < 0:
+        file.fail(line, f"{what}: the mass {fields['M']:g} kg must be >= 0")
+    load = {"M": fields["M"], "CM": None, "J": None}
+    for k in ("CM", "J"):
+        if k in fields:
+            if not isinstance(fields[k], tuple):
+                file.fail(line, f"{what}: {k} is an aggregate")
+            load[k] = fields[k][1]
+    return load
 
 
 def parse_dat(text, *, path):
@@ -250,4 +271,5 @@ def parse_dat(text, *, path):
 
 __all__ = ["APPROXIMATIONS", "AXIS_KEYS", "CONTROL_WORDS", "EXTERNAL_KEYS", "IDENT", "KrlFile",
            "KrlValue", "POSE_KEYS", "POS_TYPES", "REFUSED_MOTIONS", "STOPMESS", "TIMEOUT_COMMENT",
-           "aggregate", "declaration", "krl_number", "parse_dat", "typed_value"]
+           "aggregate", "declaration", "krl_number", "load_fields", "parse_dat",
+           "typed_value"]
