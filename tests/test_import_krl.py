@@ -460,6 +460,12 @@ def _src(*body):
     (_src("PTP p1") + "DEF sub()\nEND\n", 4, "only the main routine is read"),
     ("DEF p()\n  PTP p1\n", 2, "no END"),
     (_src("PTP p1", "DECL E6POS p9"), 3, "DECL after the first statement"),
+    (_src("$TIMER[1]=-500", "WAIT FOR $IN[3] OR $TIMER_FLAG[1]"), 3,
+     "$TIMER[1] must be set to -<timeout ms> and started"),
+    (_src("$TIMER[1]=-500", "$TIMER_STOP[1]=FALSE", "PTP p1",
+          "WAIT FOR $IN[3] OR $TIMER_FLAG[1]"), 5, "started (line 3) before other statements"),
+    (_src("$LOAD=heavy"), 2, "not a LOAD aggregate, a declared LOAD or LOAD_DATA[n]"),
+    (_src("$LOAD.CM={X 0,Y 0,Z 10,A 0,B 0,C 0}", "PTP p1"), 2, "$LOAD without its mass"),
 ])
 def test_refusals_name_file_line_and_construct(tmp_path, cell_dir, capsys, src, line, construct):
     path = _pair(tmp_path, src, DAT, stem="p")

@@ -7,8 +7,9 @@ construct; nothing is skipped silently):
   .src, read when present) and the .src's declaration section:
   ``[GLOBAL] [DECL] [GLOBAL] [CONST] TYPE NAME[=value]`` of ``E6POS``/``POS``
   (X, Y, Z mm; A, B, C deg; S, T status and turn), ``E6AXIS``/``AXIS``
-  (A1..A6 deg or mm), ``FRAME`` (X, Y, Z, A, B, C) and ``BOOL``; other types
-  are listed in a note and refused where a statement uses them;
+  (A1..A6 deg or mm), ``FRAME`` (X, Y, Z, A, B, C), ``LOAD`` (M, CM, J) and
+  ``BOOL``; other types are listed in a note and refused where a statement
+  uses them;
 - in ``DEF name()`` ... ``END``: ``PTP``/``LIN`` to a name or an inline
   aggregate (``{X 1, Y 2, ...}``, ``{E6POS: ...}``, ``{A1 0, ...}``), with an
   approximation ``C_PTP``/``C_DIS``/``C_VEL``/``C_ORI`` (read, treated as a
@@ -16,9 +17,10 @@ construct; nothing is skipped silently):
   ``$VEL.ORI1/2``, ``$ACC.CP``/``ORI1/2``, ``$APO.*`` and ``$ADVANCE``
   (read, noted as not honoured); ``$TOOL``, ``$BASE`` (``$NULLFRAME``, a
   FRAME, or ``TOOL_DATA[n]``/``BASE_DATA[n]`` given a value in these files);
-  ``$LOAD`` (``$LOAD.M``, ``.CM``, ``.J`` or the whole aggregate);
-  ``$OUT[n]=TRUE|FALSE``; ``WAIT SEC s``; ``WAIT FOR $IN[n]``
-  (``==TRUE``/``==FALSE``/``NOT``) with the timeout convention below;
+  ``$LOAD`` (``$LOAD.M``, ``.CM``, ``.J``, the whole aggregate, a declared
+  ``LOAD`` or ``LOAD_DATA[n]`` given a value here); ``$OUT[n]=TRUE|FALSE``;
+  ``WAIT SEC s``; ``WAIT FOR $IN[n]`` (``==TRUE``/``==FALSE``/``NOT``) with
+  a timeout as below, and ``$TIMER[k]``/``$TIMER_STOP[k]`` for it;
   ``BAS(#INITMOV,0)`` (ignored, noted), ``BAS(#VEL_PTP,%)``,
   ``BAS(#ACC_PTP,%)``, ``BAS(#VEL_CP,m/s)``, ``BAS(#TOOL,n)``, ``BAS(#BASE,n)``;
   the INI fold's stop-message interrupt (``GLOBAL INTERRUPT DECL 3 WHEN
@@ -35,14 +37,27 @@ assignments, and aggregates missing a component (a partial target takes
 the missing ones from the current position on a controller).
 
 Timeout of ``WAIT FOR $IN[n]``: KRL's WAIT FOR has none, while crobots times
-a ``wait_input`` as a wait of its timeout. The timeout is the comment on the
-same line, ``; timeout <s> s`` (what crobots' own export writes); a WAIT
-FOR without it is refused (a wait without a bound cannot be verified).
+a ``wait_input`` as a wait of its timeout. Two forms give it:
+
+- bounded by a timer, as crobots' KRL export writes it::
+
+      $TIMER_STOP[1]=TRUE
+      $TIMER[1]=-2000                  ; ms
+      $TIMER_STOP[1]=FALSE
+      WAIT FOR ($IN[3]==TRUE) OR $TIMER_FLAG[1]
+      $TIMER_STOP[1]=TRUE
+
+  (the timer started at -ms right before the WAIT FOR, no statement
+  between: the timeout is ms / 1000 s);
+- a comment on the WAIT FOR's line, ``; timeout <s> s`` (for hand-written
+  programs; the controller then waits without a bound).
+
+A WAIT FOR with neither is refused (a wait without a bound cannot be timed).
 
 Source: KUKA, *KUKA System Software 8.x, Operating and programming
 instructions for system integrators* (``DECL``, ``E6POS``, ``E6AXIS``,
 ``FRAME``, ``PTP``, ``LIN``, ``$VEL``, ``$VEL_AXIS``, ``$ACC_AXIS``, ``$APO``,
-``$TOOL``, ``$BASE``, ``$LOAD``, ``$OUT``, ``WAIT``, ``BAS``).
+``$TOOL``, ``$BASE``, ``$LOAD``, ``$OUT``, ``$IN``, ``$TIMER``, ``WAIT``, ``BAS``).
 """
 
 import dataclasses
