@@ -416,6 +416,25 @@ def test_round_trip_of_crobots_krl_export(tmp_path, cell_dir, scene):
     _same_targets(scene, after, before, text)
 
 
+def test_status_picks_the_ptp_branch(tmp_path, cell_dir, scene):
+    """The same pose by PTP with S 'B010' and S 'B110': bit 2 is KUKA's A5 < 0, so the
+    resolved A5 (through the KUKA convention) is positive, then negative, at the same
+    TCP pose; S 'B011' (no branch of it reaches the pose) is refused naming them."""
+    pose = "X 400,Y -350,Z 400,A 180,B 0,C 180"
+    src = f"DEF s()\n  PTP {{{pose},S 'B010',T 0}}\n  PTP {{{pose},S 'B110',T 0}}\nEND\n"
+    out = tmp_path / "s.yaml"
+    text, _ = import_program(path=_pair(tmp_path, src, stem="s"), workcell=cell_dir)
+    out.write_text(text)
+    first, second = _resolved(scene, out).instructions
+    a5 = [scene.robot.convention.to_controller(i.q)[4] for i in (first, second)]
+    assert a5[0] > 0.1 and a5[1] < -0.1, a5
+    np.testing.assert_allclose(scene.p_WTcp(first.q), scene.p_WTcp(second.q), atol=1e-9)
+    bad = src.replace("S 'B110'", "S 'B011'")
+    with pytest.raises(ProgramError, match=r"s\.src:3: E6POS line3: S 3 .* none of the "
+                       r"branches that reach this pose .*S 2"):
+        import_program(path=_pair(tmp_path, bad, stem="s"), workcell=cell_dir)
+
+
 # -- refusals --------------------------------------------------------------
 DAT = ("DEFDAT p\n  DECL E6POS p1={X 400,Y 0,Z 400,A 180,B 0,C 180}\n"
        "  DECL E6AXIS j1={A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}\n"

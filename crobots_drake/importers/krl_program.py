@@ -18,8 +18,13 @@ robot's own tool (``tool: default``) or one of the cell's ``tools:``
 (``ToolSpec`` p_WristTcp and rpy_deg), else refused naming it.
 
 Targets. ``E6POS``/``POS``/``FRAME`` targets become world points ``xyz``
-(m) and ``quat`` (S and T in the point's comment: crobots picks the nearest
-IK branch); ``E6AXIS``/``AXIS`` targets become ``joints:`` with the robot's
+(m) and ``quat``, S and T in the point's comment. A ``PTP`` to a position
+with S takes the IK branch whose KUKA Status (bits 0-2, crobots'
+``kuka_status`` of each branch's solution with the active tool) is S, as
+``branch:`` (a pose some branch reaches but none of that S is refused);
+KUKA ignores S for a ``LIN``, which keeps the arm's configuration, and T is
+not used (crobots takes each joint's turn nearest the current one).
+``E6AXIS``/``AXIS`` targets become ``joints:`` with the robot's
 joint names in its controller convention (KUKA's A1..A6 for a library KUKA
 arm), deg or mm. ``PTP`` to a position is ``movej``, to an axis target
 ``moveabsj``; ``LIN`` is ``movel``.
@@ -85,6 +90,9 @@ def find_dat(src):
     return None
 
 
+_NEAREST = "(not used: crobots picks the nearest IK branch)"
+
+
 def _nums(values):
     return "{" + ", ".join(f"{k} {v:g}" for k, v in values.items()) + "}"
 
@@ -92,8 +100,7 @@ def _nums(values):
 def _status(value):
     f = value.fields
     parts = [f"{k} 'B{int(f[k]):0{6 if k == 'T' else 3}b}'" for k in ("S", "T") if k in f]
-    return (", ".join(parts) + " (not used: crobots picks the nearest IK branch)"
-            if parts else "no S/T")
+    return (", ".join(parts) + " " + _NEAREST if parts else "no S/T")
 
 
 class _Mapper:
@@ -103,6 +110,9 @@ class _Mapper:
         self.cell = cell
         self.path = str(path)
         model = load_robot_model(cell)
+        self.model = model
+        self.kinematics = {}        # tool name -> kinematics in B (for S), built on use
+        self.base_count = 0         # $BASE assignments so far (a point's key)
         self.robot = model.robot
         spec_tool = model.spec.tool if model.spec is not None else cell.config.robot.tool
         self.tools = ([("default", spec_tool)] if spec_tool is not None else []) + list(
@@ -110,7 +120,7 @@ class _Mapper:
         self.X_WB = cell.config.robot.X_WB.GetDeterministicValue()
         self.X_BBase = None        # None: no $BASE set yet ($NULLFRAME assumed)
         self.tool = "default"
-        self.points, self.names, self.instructions = [], {}, []
+        self.points, self.by_key, self.instructions = [], {}, []
         self.notes, self.mapped_bases = [], []
 
     def fail(self, step, message, file=None):
@@ -118,28 +128,47 @@ class _Mapper:
 
     # -- points ------------------------------------------------------------
     def point(self, step):
+        """The program point of a move's target (one per KRL value and $BASE; a PTP
+        to a position with S adds its branch)."""
         value = step.target
         key = (value.name.lower(), value.file, value.line,
-               None if value.kind == "axis" else id(self.X_BBase))
-        if key in self.names:
-            return self.names[key]
+               None if value.kind == "axis" else self.base_count)
+        branch = None
+        if step.kind == "ptp" and value.kind != "axis" and "S" in value.fields:
+            branch = self.status_branch(value, self.X_BT(value), step)
+        pt = self.by_key.get(key)
+        if pt is not None:
+            have = pt.fields.get("branch")
+            if branch is None or have == branch:
+                return pt.name
+            if have is None:
+                pt.fields["branch"] = branch
+                pt.comment = pt.comment.replace(_NEAREST, f"(S: branch {branch}; T not used)")
+                return pt.name
         name = value.name
-        taken = {p.name.lower() for p in self.points}
-        if name.lower() in taken:
+        if name.lower() in {p.name.lower() for p in self.points}:
             name = f"{value.name}_line{step.line}"
         if value.kind == "axis":
             fields, comment = self.joints(value)
         else:
             fields, comment = self.world(value)
-        self.points.append(ImportedPoint(name, fields, comment))
-        self.names[key] = name
+            if branch is not None:
+                fields["branch"] = branch
+                comment = comment.replace(_NEAREST, f"(S: branch {branch}; T not used)")
+        pt = ImportedPoint(name, fields, comment)
+        self.points.append(pt)
+        self.by_key[key] = pt
         return name
 
-    def world(self, value):
+    def X_BT(self, value):
+        """X_BT = X_BBase · X_BaseT of a position in the $BASE in force."""
         from pydrake.math import RigidTransform
-        from crobots_drake.orientation import quat_of
         X_BBase = self.X_BBase if self.X_BBase is not None else RigidTransform()
-        X_WT = self.X_WB @ X_BBase @ frame_transform(value)
+        return X_BBase @ frame_transform(value)
+
+    def world(self, value):
+        from crobots_drake.orientation import quat_of
+        X_WT = self.X_WB @ self.X_BT(value)
         pose = {k: value.fields[k] for k in ("X", "Y", "Z", "A", "B", "C")}
         ext = {k: v for k, v in value.fields.items() if k.startswith("E")}
         if any(v != 0.0 for v in ext.values()):
@@ -151,6 +180,51 @@ class _Mapper:
                    f"{_nums(pose)} (mm, deg) in {base}; {_status(value)}")
         return {"xyz": [float(v) for v in X_WT.translation()],
                 "quat": [float(v) for v in quat_of(X_WT.rotation().matrix())]}, comment
+
+    def kinematics_of(self, tool):
+        """The kinematics in B with ``tool`` active (None: no spec to put it on)."""
+        if tool not in self.kinematics:
+            import dataclasses
+            from crobots_drake.robot.model import RobotModel
+            if tool == "default":
+                kin = self.model.kinematics()
+            elif self.model.spec is None:
+                kin = None
+            else:
+                spec = dataclasses.replace(self.model.spec, tool=self.cell.config.tools[tool])
+                kin = RobotModel.from_spec(spec).kinematics()
+            self.kinematics[tool] = kin
+        return self.kinematics[tool]
+
+    def status_branch(self, value, X_BT, step):
+        """The IK branch whose KUKA Status is the position's S (bits 0-2), for a PTP.
+
+        KUKA takes S (and T) for a PTP only: a LIN keeps the arm's configuration.
+        None when the robot has no KUKA Status (not an OPW arm) or no branch
+        reaches the pose (the resolver then says why); a pose reached, but
+        by no branch of that S, is refused.
+        """
+        kin = self.kinematics_of(self.tool)
+        if kin is None or not hasattr(kin, "kuka_status") or not kin.has_orientation:
+            return None
+        R = X_BT.rotation().matrix().reshape(1, 3, 3)
+        batch = kin.inverse_pose_all(R, X_BT.translation().reshape(1, 3))
+        valid = np.flatnonzero(batch.valid[0])
+        if valid.size == 0:
+            return None
+        try:
+            status = np.asarray(kin.kuka_status(batch.q[0][valid]), int).reshape(-1)
+        except ValueError:
+            return None
+        want = int(value.fields["S"]) & 7
+        hits = [batch.branches[b] for b, st in zip(valid, status) if st == want]
+        if not hits:
+            have = ", ".join(f"{batch.branches[b]} S {st}" for b, st in zip(valid, status))
+            raise ProgramError(
+                f"{value.where()}: {value.dtype} {value.name}: S {want} (bits 0-2, PTP line "
+                f"{step.line}) is none of the branches that reach this pose within the "
+                f"limits ({have})")
+        return hits[0]
 
     def joints(self, value):
         n = self.robot.dof
@@ -296,6 +370,7 @@ class _Mapper:
                 self.X_BBase = (RigidTransform() if step.target is None
                                 else frame_transform(step.target))
                 self.base_source = step.source
+                self.base_count += 1
                 if not self.X_BBase.IsNearlyEqualTo(RigidTransform(), 1e-12):
                     self.mapped_bases.append(f"{step.source} (line {step.line})")
             else:
