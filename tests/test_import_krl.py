@@ -243,9 +243,11 @@ def test_hand_pair_reads_and_maps(tmp_path, cell_dir, scene):
     np.testing.assert_allclose(scene.p_WTcp(inline.q), [0.4, -0.35, 0.4], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_hand_pair_verifies_and_one_into_the_table_fails(tmp_path, cell_dir):
-    """`crobots verify` exit 0; the same with LIN xAtPick 150 mm lower (the gripper tip
-    50 mm into the 200 mm pick table) exit 1, the table named."""
+    """`crobots verify` exit 0; the same with xAtPick 110 mm lower (the gripper tip 50 mm
+    into the 200 mm pick table) `crobots check` (the planned check) exit 1, the table
+    named."""
     src = _pair(tmp_path / "ok", HAND_SRC, HAND_DAT)
     out = tmp_path / "ok.yaml"
     assert crobots("import", src, "--cell", cell_dir, "-o", out).returncode == 0
@@ -256,7 +258,7 @@ def test_hand_pair_verifies_and_one_into_the_table_fails(tmp_path, cell_dir):
     src = _pair(tmp_path / "bad", HAND_SRC, bad_dat)
     out = tmp_path / "bad.yaml"
     assert crobots("import", src, "--cell", cell_dir, "-o", out).returncode == 0
-    bad = crobots("verify", cell_dir, out, "--out", tmp_path / "rep_bad")
+    bad = crobots("check", cell_dir, out)
     assert bad.returncode == 1, bad.stdout + bad.stderr
     assert "pick_table" in bad.stdout + bad.stderr
 
