@@ -230,7 +230,8 @@ class _Body:
         m = re.match(r"^([^=]+?)\s*=(?!=)\s*(.*)$", code, re.S)
         if m:
             return self.assign(line, m.group(1).strip(), m.group(2).strip())
-        self.fail(line, f"{code.split('(')[0].split()[0]}: not read (subroutine calls and "
+        self.fail(line, f"{(code.split('(')[0].split() or [code[:30]])[0]}: not read "
+                  "(subroutine calls and "
                   "other statements are refused)")
 
     def motion(self, line, rest, word):
