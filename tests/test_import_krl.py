@@ -550,3 +550,20 @@ def test_declarations_in_the_src_and_no_dat(tmp_path, cell_dir):
     assert [next(iter(i)) for i in data["instructions"]] == ["moveabsj", "movel", "moveabsj"]
     assert any("no $TOOL set" in n for n in notes)
     assert any("LIN without $VEL.CP" in n for n in notes)
+
+
+def test_a_four_axis_scara_reads_a_prismatic_axis_in_mm(tmp_path):
+    """scara4_assembly (shoulder, elbow, quill (prismatic), tool_roll; crobots' own
+    convention): A3 is mm, A5..A6 and E1..E6 must be 0."""
+    def src(axes):
+        return f"DEF sc()\n  PTP {{AXIS: {axes}}}\nEND\n"
+    cell = WORKCELLS / "scara4_assembly"
+    text, _ = import_program(path=_pair(tmp_path, src("A1 10,A2 90,A3 50,A4 -30,A5 0,A6 0"),
+                                        stem="sc"), workcell=cell)
+    point = yaml.safe_load(text)["points"]["line2"]
+    assert point == {"joints": {"shoulder_deg": 10.0, "elbow_deg": 90.0, "quill_mm": 50.0,
+                                "tool_roll_deg": -30.0}}
+    assert "crobots' own convention" in text
+    with pytest.raises(ProgramError, match=r"sc\.src:2: AXIS line2: axes beyond A4 .* 4 joints"):
+        import_program(path=_pair(tmp_path, src("A1 10,A2 90,A3 50,A4 -30,A5 5,A6 0"),
+                                  stem="sc"), workcell=cell)
