@@ -375,6 +375,8 @@ class _Mapper:
                     self.mapped_bases.append(f"{step.source} (line {step.line})")
             else:
                 name, reading = self.match_load(step)
+                if step.load.get("J"):
+                    reading += "; J (inertia) read, not checked"
                 self.instructions.append(ImportedInstruction(
                     {"payload": name}, f"{step.krl}, line {step.line}: {reading}"))
         if not self.instructions:
