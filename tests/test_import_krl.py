@@ -567,3 +567,46 @@ def test_a_four_axis_scara_reads_a_prismatic_axis_in_mm(tmp_path):
     with pytest.raises(ProgramError, match=r"sc\.src:2: AXIS line2: axes beyond A4 .* 4 joints"):
         import_program(path=_pair(tmp_path, src("A1 10,A2 90,A3 50,A4 -30,A5 5,A6 0"),
                                   stem="sc"), workcell=cell)
+
+
+PIO_SRC = """DEF pio()
+  BAS(#INITMOV,0)
+  $BASE=$NULLFRAME
+  $TOOL={X 0,Y 0,Z 100,A 0,B 0,C 0}   ; the gripper
+  $LOAD={M 0.6, CM {X 0,Y 0,Z 45,A 0,B 0,C 0}, J {X 0.0008,Y 0.0008,Z 0.0004}}
+  $VEL_AXIS[1]=50
+  PTP {X 320,Y -250,Z 300,A 180,B 0,C 180}
+  WAIT FOR $IN[2]==TRUE   ; timeout 1.0 s
+  $VEL.CP=0.2
+  LIN {X 320,Y -250,Z 190,A 180,B 0,C 180}
+  $OUT[1]=TRUE
+  WAIT SEC 0.2
+  $LOAD.M=1.6
+  $LOAD.CM={X 0,Y 0,Z 91.875,A 0,B 0,C 0}
+  LIN {X 320,Y -250,Z 300,A 180,B 0,C 180}
+  PTP {X 320,Y 250,Z 300,A 180,B 0,C 180}
+  LIN {X 320,Y 250,Z 190,A 180,B 0,C 180}
+  $OUT[1]=FALSE
+  WAIT SEC 0.2
+  $LOAD={M 0.6}
+  LIN {X 320,Y 250,Z 300,A 180,B 0,C 180}
+END
+"""
+
+
+@pytest.mark.skipif(not (WORKCELLS / "pick_place_io").exists(),
+                    reason="pick_place_io comes with the scene per load (issue 15, loads)")
+def test_tool_change_and_payload_check_in_pick_place_io(tmp_path):
+    """The I/O cell (gripper 0.6 kg, CoG 45 mm; part 1.0 kg, CoG 20 mm beyond the
+    100 mm TCP): $TOOL = gripper, $LOAD 1.6 kg at (0.6 * 45 + 1.0 * 120) / 1.6 =
+    91.875 mm = gripper + part, 0.6 kg = none; `crobots check` exit 0."""
+    cell = WORKCELLS / "pick_place_io"
+    src = _pair(tmp_path, PIO_SRC, stem="pio")
+    out = tmp_path / "pio.yaml"
+    proc = crobots("import", src, "--cell", cell, "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    ins = yaml.safe_load(out.read_text())["instructions"]
+    assert [i for i in ins if "tool" in i or "payload" in i] == [
+        {"tool": "gripper"}, {"payload": "none"}, {"payload": "part"}, {"payload": "none"}]
+    check = crobots("check", cell, out)
+    assert check.returncode == 0, check.stdout + check.stderr
