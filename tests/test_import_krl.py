@@ -519,6 +519,10 @@ def test_a_bad_dat_is_named(tmp_path, cell_dir, capsys):
     path = _pair(tmp_path, _src("PTP p1"), dat, stem="p")
     status, _, err = _main(capsys, "import", path, "--cell", cell_dir, "-o", tmp_path / "o.yaml")
     assert status == 2 and f"{tmp_path / 'p.dat'}:2: DECL E6POS p1: missing '}}'" in err, err
+    dat = DAT.replace("  DECL INT n=0\n", "  DECL E6POS p2, p3\n")
+    path = _pair(tmp_path, _src("PTP p1"), dat, stem="p")
+    status, _, err = _main(capsys, "import", path, "--cell", cell_dir, "-o", tmp_path / "o.yaml")
+    assert status == 2 and f"{tmp_path / 'p.dat'}:4: DECL E6POS p2, p3: not read" in err, err
     dat = DAT.replace("  DECL INT n=0\n", "  PTP p1\n")
     path = _pair(tmp_path, _src("PTP p1"), dat, stem="p")
     status, _, err = _main(capsys, "import", path, "--cell", cell_dir, "-o", tmp_path / "o.yaml")

@@ -128,7 +128,6 @@ class _Body:
         self.vel_axis, self.acc_axis, self.vel_cp = {}, {}, None
         self.load = None              # a $LOAD being assigned (flushed at the next statement)
         self.pair = None              # crobots' pair check: "halt" | "endif" expected
-        self.inline = 0
         self.timers = {}              # $TIMER k -> {"ms", "running", "line", "steps"}
 
     def fail(self, line, message):
@@ -246,8 +245,6 @@ class _Body:
         if word == "LIN" and value.kind == "axis":
             self.fail(line, f"LIN {value.name}: LIN takes a Cartesian target (E6POS, POS, "
                       f"FRAME), not the {value.dtype}")
-        if value.name.startswith("line"):
-            self.inline += 1
         self.steps.append(KrlStep(
             word.lower(), line, f"{word} {text}" + (f" {approx}" if approx else ""),
             target=value, approximation=approx, vel_axis=dict(self.vel_axis),

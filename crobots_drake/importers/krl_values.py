@@ -189,9 +189,13 @@ _KEYWORDS_NOT_TYPES = {"DEF", "END", "DEFDAT", "ENDDAT", "PTP", "LIN", "WAIT", "
 def declaration(file, line, code, values, notes):
     """Reads one declaration into ``values``; False if ``code`` is not one."""
     m = _DECL.match(code)
+    decl = re.match(r"^(GLOBAL\s+)?DECL\b", code, re.I)
+    if decl and (not m or m.group(1).upper() in _KEYWORDS_NOT_TYPES):
+        file.fail(line, f"{code[:40]}: not read (a DECL of one name, with a literal value "
+                  "or none)")
     if not m or m.group(1).upper() in _KEYWORDS_NOT_TYPES:
         return False
-    if not re.match(r"^(GLOBAL\s+)?DECL\b", code, re.I) and m.group(1).upper() not in READ_TYPES:
+    if not decl and m.group(1).upper() not in READ_TYPES:
         return False   # without DECL only the predefined structure types declare
     dtype, ident, index, value = m.group(1).upper(), m.group(2), m.group(3), m.group(4)
     key = ident.lower()
