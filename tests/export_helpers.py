@@ -80,13 +80,13 @@ def read_text(paths):
 def parse_rapid(text):
     """(jointtargets {id: (6,)}, speeddata {id: (4,)}, moves [(id, speed, zone)])."""
     r = _parse_rapid(text)
-    return r["targets"], r["speeds"], [m[1:] for m in flat(r["program"])]
+    return r["targets"], r["speeds"], [m[1:4] for m in flat(r["program"])]
 
 
 def parse_krl(dat_text, src_text, name):
     """(E6AXIS {id: {key: value}}, moves [(id, blend, {axis: vel%})])."""
     r = _parse_krl(dat_text, src_text, name)
-    return r["decls"], [m[1:] for m in flat(r["program"])]
+    return r["decls"], [m[1:4] for m in flat(r["program"])]
 
 
 def parse_urscript(text):

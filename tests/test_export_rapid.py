@@ -42,9 +42,16 @@ def test_rapid_round_trip(tmp_path, joint_types):
 
 
 def test_rapid_units_hand_values(tmp_path):
-    """pi/2 rad -> 90 deg, 0.25 m -> 250 mm, 0.2 m/s -> 200 mm/s."""
+    """pi/2 rad -> 90 deg, 0.25 m -> 250 mm, 0.2 m/s -> 200 mm/s: ABB's predefined v200."""
     data = hand_data()
     export(data=data, format="rapid", path=tmp_path / "a.mod")
-    targets, speeds, _ = parse_rapid((tmp_path / "a.mod").read_text())
+    text = (tmp_path / "a.mod").read_text()
+    targets, speeds, moves = parse_rapid(text)
     np.testing.assert_allclose(targets["jt_A"], [90.0, 250.0, 100.0, 0, 0, 0], atol=1e-9)
-    assert speeds["v_mv0"][0] == pytest.approx(200.0, abs=1e-9)
+    assert moves == [("jt_A", "v200", "fine")] and "CONST speeddata" not in text
+    # 0.25 m/s is v250, not a predefined speed: a CONST speeddata of 250 mm/s.
+    data.tcp_speeds[0] = 0.25
+    export(data=data, format="rapid", path=tmp_path / "b.mod")
+    _, speeds, moves = parse_rapid((tmp_path / "b.mod").read_text())
+    assert moves == [("jt_A", "v_mv0", "fine")]
+    np.testing.assert_allclose(speeds["v_mv0"], [250.0, 500, 5000, 1000], atol=1e-9)

@@ -10,16 +10,24 @@ like toppra (not Drake's ``(dof, N)`` columns).
 """
 
 import dataclasses
+import datetime
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from crobots_drake.errors import ExportError
+from crobots_drake.export.controller import (
+    ExportSignal, validate_payloads, validate_tools)
 
 JOINT_TYPES = ("revolute", "prismatic")
 MOVE_KINDS = ("movej", "moveabsj", "movel", "home")
-INSTRUCTION_KINDS = (*MOVE_KINDS, "wait")
+#: Instructions that hold the robot still (``wait`` s; the others 0 s, a
+#: ``wait_input`` its timeout).
+STILL_KINDS = ("wait", "set_output", "wait_input", "tool", "payload")
+INSTRUCTION_KINDS = (*MOVE_KINDS, *STILL_KINDS)
+#: The robot's own tool (``tool: default``).
+DEFAULT_TOOL = "default"
 
 
 @dataclass
@@ -35,13 +43,25 @@ class ExportInstruction:
         (``Instruction.label``, e.g. ``"2: movel in_tray"``); every export
         names the instruction by it.
     kind : str
-        ``"home"``, ``"movej"``, ``"movel"`` or ``"wait"``.
+        One of :data:`INSTRUCTION_KINDS`: a move (``home``, ``movej``,
+        ``moveabsj``, ``movel``) or ``wait``, ``set_output``,
+        ``wait_input``, ``tool``, ``payload``.
     point : int or None
-        Row of the move's target in :class:`ExportData` (None for a wait).
+        Row of the move's target in :class:`ExportData` (None for the others).
     wait : float
-        Dwell (s) of a wait.
+        Dwell (s) of a wait; the timeout (s) of a wait_input; 0 otherwise.
     duration : float or None
         Verified duration (s) of the instruction in the timed cycle.
+    signal : ExportSignal or None
+        The signal of a ``set_output`` / ``wait_input``.
+    tool : str
+        The tool active during (after) this instruction: a key of
+        ``ExportData.tools`` (:data:`DEFAULT_TOOL`: the robot's own).
+    payload : str or None
+        The payload carried during (after) it: a key of
+        ``ExportData.payloads``, or None.
+    tcp_speed : float or None
+        A ``movel``'s programmed TCP speed (m/s), None if not given.
     """
 
     index: int
@@ -50,6 +70,10 @@ class ExportInstruction:
     point: int | None = None
     wait: float = 0.0
     duration: float | None = None
+    signal: ExportSignal | None = None
+    tool: str = DEFAULT_TOOL
+    payload: str | None = None
+    tcp_speed: float | None = None
 
 
 @dataclass
@@ -105,8 +129,10 @@ class ExportData:
         ``"movej"`` (joint-interpolated), ``"movel"`` (straight TCP line) or
         ``"home"`` (joint move to the home pose) per move.
     tcp_speeds : np.ndarray or None, shape (N,)
-        Peak TCP speed of the move arriving at each point (m/s), from the
-        timed trajectory. Needed by ``rapid``.
+        TCP speed of the move arriving at each point (m/s): a ``movel``'s
+        programmed ``tcp_speed`` when given, else the peak TCP speed of the
+        timed trajectory. Needed by ``rapid``, ``krl`` (``$VEL.CP``) and
+        ``urscript`` (``movel`` ``v``).
     joint_speeds : np.ndarray or None, shape (N, dof)
         Peak ``|q̇|`` per joint of the move arriving at each point (rad/s or
         m/s), from the timed trajectory. Needed by ``krl`` and ``urscript``.
@@ -151,6 +177,35 @@ class ExportData:
         the start be written as a move to where the robot is.
     simulated_note : str
         How ``simulated_p_WTcp`` was obtained (header line of the DXF).
+    cell_name : str
+        The work cell's name (every header).
+    created : str
+        When the export was made (ISO 8601 UTC; every header); "" = now.
+    p_BTcp, quat_BTcp : np.ndarray or None, shapes (N, 3), (N, 4)
+        Pose of the active tool's TCP at each target in the robot's base
+        frame B (m; unit quaternion w, x, y, z): the controllers' Cartesian
+        targets (RAPID robtarget in ``wobj0``, KRL E6POS in ``$BASE`` =
+        the base, URScript ``p[...]`` in its base). For a robot that sets
+        its tool's orientation; None for a positioner (joint targets only).
+    cartesian : list[bool] or None, length N
+        Per row, whether the target was taught as a TCP pose (written as a
+        robtarget / E6POS for a joint move); a ``movel`` always is. None:
+        only the ``movel`` rows.
+    confdata : np.ndarray or None, shape (N, 4), int
+        ABB confdata (cf1, cf4, cf6, cfx) of each target's IK branch.
+    kuka_status : np.ndarray or None, shape (N,), int
+        KUKA Status of each target's IK branch (the Turn is written from the
+        controller's axis values).
+    tcp_accels : np.ndarray or None, shape (N,)
+        Peak TCP acceleration of each timed move (m/s²), for URScript's
+        ``movel`` ``a=`` (UR's default 1.2 m/s² otherwise).
+    joint_acceleration_limits : np.ndarray or None, shape (dof,)
+        Joint acceleration limits (rad/s² or m/s²), for KRL's ``$ACC_AXIS``.
+    tools : dict[str, ExportTool] or None
+        The tools the program uses (its own under :data:`DEFAULT_TOOL`);
+        needed by the robot languages for an oriented robot.
+    payloads : dict[str, ExportPayload] or None
+        The payloads it carries.
     convention : JointConvention or None
         The robot's vendor convention (:mod:`crobots_drake.robot.convention`).
         The arrays above hold crobots' internal joint values;
@@ -180,6 +235,17 @@ class ExportData:
     simulated_note: str = ""
     quat_WTcp: np.ndarray | None = None
     convention: object = None
+    cell_name: str = ""
+    created: str = ""
+    p_BTcp: np.ndarray | None = None
+    quat_BTcp: np.ndarray | None = None
+    cartesian: list | None = None
+    confdata: np.ndarray | None = None
+    kuka_status: np.ndarray | None = None
+    joint_acceleration_limits: np.ndarray | None = None
+    tcp_accels: np.ndarray | None = None
+    tools: dict | None = None
+    payloads: dict | None = None
     in_controller: bool = False   # True once in_controller_convention has run
 
     @property
@@ -191,6 +257,21 @@ class ExportData:
     def dof(self):
         """Number of robot joints."""
         return len(self.joint_names)
+
+    @property
+    def oriented(self):
+        """True when the targets carry TCP poses (a robot that orients its tool)."""
+        return self.p_BTcp is not None
+
+    def is_cartesian(self, row):
+        """Whether row ``row`` is written as a Cartesian target (robtarget, E6POS)."""
+        if not self.oriented:
+            return False
+        if self.move_kinds[row] == "movel":
+            return True
+        if self.move_kinds[row] in ("home", "moveabsj"):
+            return False
+        return bool(self.cartesian[row]) if self.cartesian is not None else False
 
     def cycle(self):
         """The instructions to write: ``instructions``, or one move per row."""
@@ -233,7 +314,8 @@ def in_controller_convention(data):
     return dataclasses.replace(
         data, qs=pos(data.qs), via_qs=vias, q_start=pos(data.q_start), sampled=sampled,
         joint_speeds=mag(data.joint_speeds), joint_accels=mag(data.joint_accels),
-        joint_velocity_limits=mag(data.joint_velocity_limits), in_controller=True)
+        joint_velocity_limits=mag(data.joint_velocity_limits),
+        joint_acceleration_limits=mag(data.joint_acceleration_limits), in_controller=True)
 
 
 @dataclass(frozen=True)
@@ -340,20 +422,37 @@ def validate_export_data(data):
         "qs": _array(data.qs, "qs", (n, dof)),
     }
     optional = {
-        "tcp_speeds": (n,), "joint_speeds": (n, dof), "joint_accels": (n, dof),
+        "tcp_speeds": (n,), "tcp_accels": (n,), "joint_speeds": (n, dof),
+        "joint_accels": (n, dof),
         "joint_velocity_limits": (dof,), "simulated_p_WTcp": (None, 3)}
     for name, shape in optional.items():
         value = getattr(data, name)
         fields[name] = None if value is None else _array(value, name, shape)
-    if data.quat_WTcp is not None:
-        quat = _array(data.quat_WTcp, "quat_WTcp", (n, 4))
-        norm = np.linalg.norm(quat, axis=1)
-        if np.any(np.abs(norm - 1.0) > 1e-9):
-            i = int(np.argmax(np.abs(norm - 1.0)))
-            raise ExportError(f"quat_WTcp[{i}]: norm {float(norm[i]):.6g}, expected a unit "
-                              "quaternion (w, x, y, z)")
-        fields["quat_WTcp"] = quat
-    for name in ("tcp_speeds", "joint_speeds", "joint_accels"):
+    for name in ("quat_WTcp", "quat_BTcp"):
+        if getattr(data, name) is not None:
+            fields[name] = _unit_quaternions(getattr(data, name), name, n)
+    if (data.p_BTcp is None) != (data.quat_BTcp is None):
+        raise ExportError("p_BTcp and quat_BTcp: give both (an oriented robot) or neither")
+    if data.p_BTcp is not None:
+        fields["p_BTcp"] = _array(data.p_BTcp, "p_BTcp", (n, 3))
+    if data.confdata is not None:
+        fields["confdata"] = _array(data.confdata, "confdata", (n, 4)).astype(int)
+    if data.kuka_status is not None:
+        fields["kuka_status"] = _array(data.kuka_status, "kuka_status", (n,)).astype(int)
+    if data.cartesian is not None:
+        if len(data.cartesian) != n:
+            raise ExportError(f"cartesian: {len(data.cartesian)} entries for {n} points")
+        fields["cartesian"] = [bool(c) for c in data.cartesian]
+    if data.joint_acceleration_limits is not None:
+        acc = _array(data.joint_acceleration_limits, "joint_acceleration_limits", (dof,))
+        if np.any(acc <= 0):
+            raise ExportError("joint_acceleration_limits: must be > 0")
+        fields["joint_acceleration_limits"] = acc
+    fields["tools"] = validate_tools(data.tools)
+    fields["payloads"] = validate_payloads(data.payloads)
+    fields["created"] = data.created or datetime.datetime.now(
+        datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    for name in ("tcp_speeds", "tcp_accels", "joint_speeds", "joint_accels"):
         if fields[name] is not None and np.any(fields[name] < 0):
             raise ExportError(f"{name}: peak speeds/accelerations must be >= 0")
     limits = fields["joint_velocity_limits"]
@@ -369,7 +468,9 @@ def validate_export_data(data):
     if data.q_start is not None:
         fields["q_start"] = _array(data.q_start, "q_start", (dof,))
     if data.instructions is not None:
-        fields["instructions"] = _validate_instructions(data.instructions, data.move_kinds)
+        fields["instructions"] = _validate_instructions(
+            data.instructions, data.move_kinds, tools=fields["tools"],
+            payloads=fields["payloads"])
     if data.sampled is not None:
         s = data.sampled
         t = _array(s.t, "sampled.t", (None,))
@@ -382,7 +483,38 @@ def validate_export_data(data):
                                **fields)
 
 
-def _validate_instructions(instructions, move_kinds):
+def _unit_quaternions(value, name, n):
+    quat = _array(value, name, (n, 4))
+    norm = np.linalg.norm(quat, axis=1)
+    if np.any(np.abs(norm - 1.0) > 1e-9):
+        i = int(np.argmax(np.abs(norm - 1.0)))
+        raise ExportError(f"{name}[{i}]: norm {float(norm[i]):.6g}, expected a unit "
+                          "quaternion (w, x, y, z)")
+    return quat
+
+
+def _check_still(ins, where, tools, payloads):
+    """A non-move instruction's own fields: signal, tool, payload."""
+    if ins.kind in ("set_output", "wait_input"):
+        sig = ins.signal
+        if not isinstance(sig, ExportSignal):
+            raise ExportError(f"{where}: a {ins.kind} needs signal=ExportSignal(...)")
+        if not (isinstance(sig.number, int) and sig.number >= 0):
+            raise ExportError(f"{where}.signal.number = {sig.number!r}: expected an "
+                              "integer >= 0")
+        if not isinstance(sig.value, (bool, np.bool_)):
+            raise ExportError(f"{where}.signal.value = {sig.value!r}: expected a bool")
+    elif ins.signal is not None:
+        raise ExportError(f"{where}: a {ins.kind} has no signal")
+    if ins.kind != "wait_input" and ins.kind != "wait" and ins.wait != 0.0:
+        raise ExportError(f"{where}.wait = {ins.wait!r}: a {ins.kind} holds for 0 s")
+    if tools is not None and ins.tool not in tools:
+        raise ExportError(f"{where}.tool = {ins.tool!r}: not in tools ({', '.join(tools)})")
+    if ins.payload is not None and (payloads is None or ins.payload not in payloads):
+        raise ExportError(f"{where}.payload = {ins.payload!r}: not in payloads")
+
+
+def _validate_instructions(instructions, move_kinds, *, tools=None, payloads=None):
     """Checks the instruction list against the rows: each row once, in order."""
     out = []
     rows = []
@@ -404,10 +536,15 @@ def _validate_instructions(instructions, move_kinds):
         duration = None if ins.duration is None else float(ins.duration)
         if duration is not None and not (math.isfinite(duration) and duration >= 0.0):
             raise ExportError(f"{where}.duration = {ins.duration!r}: expected >= 0 (s)")
-        if ins.kind == "wait":
+        if ins.kind in STILL_KINDS:
             if ins.point is not None:
-                raise ExportError(f"{where}: a wait has no point (point = {ins.point!r})")
+                raise ExportError(f"{where}: a {ins.kind} has no point "
+                                  f"(point = {ins.point!r})")
+            _check_still(dataclasses.replace(ins, wait=wait), where, tools, payloads)
         else:
+            if tools is not None and ins.tool not in tools:
+                raise ExportError(f"{where}.tool = {ins.tool!r}: not in tools "
+                                  f"({', '.join(tools)})")
             if ins.point != len(rows):
                 raise ExportError(
                     f"{where}.point = {ins.point!r}: moves must name the rows in order "

@@ -41,8 +41,14 @@ RAPID_RESERVED = (
     "VIEWONLY", "WHILE", "WITH", "XOR",
 )
 # Predefined names an exported RAPID module uses.
-RAPID_USED = ("main", "MoveAbsJ", "WaitTime", "InPos", "jointtarget", "speeddata",
-              "tool0", "fine", "z1", "num", "bool", "string")
+RAPID_USED = ("main", "MoveAbsJ", "MoveJ", "MoveL", "WaitTime", "InPos", "jointtarget",
+              "robtarget", "speeddata", "zonedata", "tooldata", "loaddata", "confdata",
+              "tool0", "wobj0", "load0", "fine", "z1", "num", "bool", "string", "SetDO",
+              "Reset", "WaitDI", "MaxTime", "TimeFlag", "GripLoad", "WObj", "vmax",
+              "crb_timed_out",
+              *(f"v{v}" for v in (5, 10, 20, 30, 40, 50, 60, 80, 100, 150, 200, 300, 400,
+                                  500, 600, 800, 1000, 1500, 2000, 2500, 3000, 4000, 5000,
+                                  6000, 7000)))
 
 KRL_RESERVED = (
     "AND", "ANIN", "ANOUT", "B_AND", "B_EXOR", "B_NOT", "B_OR", "BOOL", "BRAKE",
@@ -59,7 +65,7 @@ KRL_RESERVED = (
     "TIME_BLOCK", "CONST_VEL", "ON", "OFF", "IN", "OUT", "DISTANCE", "PATH", "ONSTART",
 )
 # Predefined types an exported KRL pair uses (and the common position types).
-KRL_USED = ("E6AXIS", "AXIS", "E6POS", "POS", "FRAME")
+KRL_USED = ("E6AXIS", "AXIS", "E6POS", "POS", "FRAME", "LOAD", "BAS", "INITMOV")
 
 URSCRIPT_RESERVED = (
     "and", "or", "xor", "not", "True", "False", "def", "end", "if", "elif", "else",
@@ -67,7 +73,8 @@ URSCRIPT_RESERVED = (
     "join", "kill", "global", "local", "enter_critical", "exit_critical",
 )
 # Built-in functions an exported URScript program calls.
-URSCRIPT_USED = ("movej", "sleep")
+URSCRIPT_USED = ("movej", "movel", "sleep", "set_tcp", "set_payload", "set_digital_out",
+                 "get_digital_in", "sync", "get_steptime", "p", "crb_t")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -45,6 +45,10 @@ def forced_line(data):
 def header_lines(data, format, units_line):
     """Header comment lines common to every format (without comment markers)."""
     lines = [f"CROBOTS export ({format}) of robot '{one_line(data.robot_name)}'"]
+    if data.cell_name:
+        lines.append(f"cell: {one_line(data.cell_name)}")
+    if data.created:
+        lines.append(f"date: {one_line(data.created)}")
     if data.source:
         lines.append(f"source: {one_line(data.source)}")
     if data.verified:
@@ -126,7 +130,7 @@ def require(data, field, format):
 
 def moves_by_row(data):
     """Row -> the ExportInstruction of the move arriving at that point."""
-    return {ins.point: ins for ins in data.cycle() if ins.kind != "wait"}
+    return {ins.point: ins for ins in data.cycle() if ins.point is not None}
 
 
 # ---------------------------------------------------------------------------
@@ -135,12 +139,30 @@ def moves_by_row(data):
 
 @dataclasses.dataclass
 class Step:
-    """One statement of a robot-language program."""
-    kind: str                 # "via", "target" or "wait"
-    ident: str | None = None  # declared identifier of the joint target
+    """One statement of a robot-language program.
+
+    ``kind``: ``"via"`` (a joint via point of a positioner's movel),
+    ``"target"`` (a joint target), ``"pose"`` (a Cartesian target: the
+    row's TCP pose in the base frame), ``"wait"`` or ``"still"`` (a
+    set_output / wait_input / tool / payload: the writer renders it from
+    the group's instruction).
+    """
+    kind: str
+    ident: str | None = None  # declared identifier of the target
     q: np.ndarray | None = None
     row: int | None = None    # row of the move in ExportData
     seconds: float = 0.0      # wait
+
+
+@dataclasses.dataclass
+class Declaration:
+    """A target a file declares: ``kind`` ``"joint"`` or ``"pose"`` (row's TCP pose)."""
+    ident: str
+    kind: str
+    q: np.ndarray
+    row: int
+    note: str
+    tool: str = "default"
 
 
 @dataclasses.dataclass
@@ -163,54 +185,79 @@ def instruction_comment(ins):
     return text
 
 
-def _identifiers(data, cycle, format, prefix):
-    """The keys of the joint targets in statement order, and an identifier per key."""
+def _keys(data, cycle):
+    """The key and label of every target statement, in statement order."""
     keys, labels = [], []
     for ins in cycle:
-        if ins.kind == "wait":
+        if ins.point is None:
             continue
         i = ins.point
+        if data.is_cartesian(i):
+            keys.append(("pose", data.point_names[i], tuple(data.qs[i]), ins.tool))
+            labels.append(data.point_names[i])
+            continue
         via = None if data.via_qs is None else data.via_qs[i]
-        if via is not None:
+        if via is not None and not data.oriented:
             for k in range(1, len(via) + 1):
                 keys.append(("via", i, k))
                 labels.append(f"V{ins.index}_{k}")
         keys.append(("target", data.point_names[i], tuple(data.qs[i])))
         labels.append(data.point_names[i])
+    return keys, labels
+
+
+def _identifiers(keys, labels, format, prefix, pose_prefix, taken):
     idents = {}
-    taken = []
+    taken = list(taken)
     for key in dict.fromkeys(keys):
-        ident = make_identifier(labels[keys.index(key)], language=format, prefix=prefix,
+        ident = make_identifier(labels[keys.index(key)], language=format,
+                                prefix=pose_prefix if key[0] == "pose" else prefix,
                                 taken=taken)
         taken.append(ident)
         idents[key] = ident
     return [idents[key] for key in keys], taken
 
 
-def robot_program(data, format, *, prefix):
+def robot_program(data, format, *, prefix, pose_prefix=None, taken=(), joint_poses=True):
     """The statements a robot-language file makes, grouped per instruction.
 
     Returns ``(groups, declarations, taken)``: one :class:`Group` per
-    instruction of ``data.cycle()`` (waits included), the unique joint-target
-    declarations ``(identifier, q, comment)``, and the identifiers used. A
-    repeated visit of the same point with the same joint target reuses its
-    declaration. Identifiers are valid and unreserved in ``format``.
+    instruction of ``data.cycle()`` (waits and I/O included), the unique
+    target :class:`Declaration` s, and the identifiers used. A repeated
+    visit of the same point with the same joint target (and, for a pose,
+    the same tool) reuses its declaration. Identifiers are valid and
+    unreserved in ``format``; joint targets get ``prefix``, poses
+    ``pose_prefix`` (default ``prefix``). ``joint_poses`` False writes
+    every joint move as a joint target (a language without the branch
+    codes for this robot).
+
+    A robot that orients its tool (``data.oriented``) writes a ``movel``
+    as one Cartesian target (the controller's own straight line, no via
+    points) and a joint move to a taught pose as a pose too; a positioner
+    writes every move as joint targets, a ``movel`` through its via points.
 
     Raises
     ------
     ExportError
-        A ``movel`` without via points that is not a move to where the robot
-        already is (its joint-interpolated path would not be the verified
-        straight line).
+        A positioner's ``movel`` without via points that is not a move to
+        where the robot already is (its joint-interpolated path would not be
+        the verified straight line).
     """
     cycle = data.cycle()
-    idents, taken = _identifiers(data, cycle, format, prefix)
+    if not joint_poses:
+        data = dataclasses.replace(data, cartesian=None)
+    keys, labels = _keys(data, cycle)
+    idents, taken = _identifiers(keys, labels, format, prefix,
+                                 prefix if pose_prefix is None else pose_prefix, taken)
     next_ident = iter(idents)
     groups, declarations, declared = [], [], set()
     q_prev = data.q_start
     for ins in cycle:
         if ins.kind == "wait":
             groups.append(Group(ins, [Step("wait", seconds=ins.wait)], []))
+            continue
+        if ins.point is None:
+            groups.append(Group(ins, [Step("still", seconds=ins.wait)], []))
             continue
         i = ins.point
         name = data.point_names[i]
@@ -220,41 +267,44 @@ def robot_program(data, format, *, prefix):
         if still:
             notes.append(f"zero length: a move to {one_line(name)}, where the robot "
                          f"already is")
-        if ins.kind == "movel" and via is None and not still:
+        pose = data.is_cartesian(i)
+        if ins.kind == "movel" and not pose and via is None and not still:
             raise ExportError(
                 f"instruction {ins.label!r} (point {name!r}) is a movel, but {format} "
-                f"is written with joint moves only: supply ExportData.via_qs[{i}] "
-                f"(joint configurations along the verified line) or teach it as movej")
-        steps = [] if via is None else [("via", q) for q in via]
-        steps.append(("target", data.qs[i]))
+                f"is written with joint moves only for this robot: supply "
+                f"ExportData.via_qs[{i}] (joint configurations along the verified line) "
+                f"or teach it as movej")
+        steps = [] if (via is None or pose) else [("via", q) for q in via]
+        steps.append(("pose" if pose else "target", data.qs[i]))
         out = []
         for kind, q in steps:
             ident = next(next_ident)
             if ident not in declared:
                 declared.add(ident)
                 comment = (f"via point of instruction {ins.label}" if kind == "via"
-                           else f"point {name}")
-                declarations.append((ident, np.asarray(q), comment))
+                           else f"point {name}" + (f" (tool {ins.tool})" if pose else ""))
+                declarations.append(Declaration(
+                    ident, "pose" if kind == "pose" else "joint", np.asarray(q), i, comment,
+                    ins.tool))
             out.append(Step(kind, ident=ident, q=np.asarray(q), row=i))
         groups.append(Group(ins, out, notes))
         q_prev = data.qs[i]
     return groups, declarations, taken
 
 
-def declaration_lines(declarations, *, scales, comment, declare):
-    """Each joint target's comment line and declaration ``declare(ident, axes (6,))``.
+def declaration_lines(declarations, *, comment, declare):
+    """Each target's comment line and declaration ``declare(Declaration)``.
 
-    ``scales`` (dof,) converts the SI joint values to the controller's units;
     ``comment`` is the comment marker (with its indentation).
     """
     lines = []
-    for ident, q, note in declarations:
-        lines.append(f"{comment}{one_line(note)}")
-        lines.append(declare(ident, fill_axes(q * scales)))
+    for decl in declarations:
+        lines.append(f"{comment}{one_line(decl.note)}")
+        lines.append(declare(decl))
     return lines
 
 
-def program_lines(groups, *, comment, wait, move, before_moves=None):
+def program_lines(groups, *, comment, wait, move, before_moves=None, still=None):
     """The statements of every instruction, each group headed by its comment.
 
     Parameters
@@ -265,21 +315,33 @@ def program_lines(groups, *, comment, wait, move, before_moves=None):
     wait : callable ``(seconds) -> str``
         The statement of a wait.
     move : callable ``(Step) -> str``
-        The statement of a via or target step.
+        The statement of a via, target or pose step.
     before_moves : callable ``(Group) -> list[str]``, optional
         Statements ahead of a move's steps (KRL's ``$VEL_AXIS``).
+    still : callable ``(ExportInstruction) -> list[str]``, optional
+        The statements of a set_output / wait_input / tool / payload
+        (required when the program has one).
     """
     lines = []
     for g in groups:
         lines.append(f"{comment}{instruction_comment(g.instruction)}")
         lines += [f"{comment}{one_line(note)}" for note in g.notes]
-        if before_moves is not None and g.instruction.kind != "wait":
+        if before_moves is not None and g.instruction.point is not None:
             lines += before_moves(g)
-        lines += [wait(step.seconds) if step.kind == "wait" else move(step)
-                  for step in g.steps]
+        for step in g.steps:
+            if step.kind == "wait":
+                lines.append(wait(step.seconds))
+            elif step.kind == "still":
+                if still is None:
+                    raise ExportError(f"instruction {g.instruction.label!r}: "
+                                      f"{g.instruction.kind} is not supported here")
+                lines += still(g.instruction)
+            else:
+                lines.append(move(step))
     return lines
 
 
 def text_of(lines):
     """The text of a file of ``lines``, each ended by a newline."""
     return "".join(line + "\n" for line in lines)
+

@@ -1,12 +1,74 @@
 """KUKA KRL export: a ``.src``/``.dat`` pair, written and read as one unit.
 
-The .dat declares the joint targets (``DECL E6AXIS``, deg for revolute and mm
-for prismatic axes) and the pair tag; the .src makes the ``PTP`` moves,
-``WAIT SEC`` waits and ``$VEL_AXIS[i]`` speeds. The .src names its .dat's
-sha256 and both carry the pair tag, so a torn pair is detected
-(:func:`read_krl_pair`) and does not link. Source: KUKA, *KUKA System
-Software 8.x, Operating and programming instructions for system integrators*
-(``PTP``, ``WAIT SEC``, ``$VEL_AXIS``, ``$APO.CPTP``, ``E6AXIS``).
+The exact forms written (one statement per line; the importers and
+tests/robot_languages.py read these). The .dat::
+
+    DEFDAT <name> PUBLIC
+    ; <header lines: robot, cell, date, source, verdict, units, axis map>
+    ; tool <tool>: TCP on the flange
+    DECL FRAME TOOL_<tool>={X x, Y y, Z z, A a, B b, C c}
+    ; load on the flange: tool <tool> carrying <payload>
+    DECL LOAD LOAD_<tool>_<payload>={M m, CM {X x, Y y, Z z, A a, B b, C c}, J {X jx, Y jy, Z jz}}
+    ; point <name> (tool <tool>)
+    DECL E6POS X<name>={X x, Y y, Z z, A a, B b, C c, S s, T t, E1 0.0, ..., E6 0.0}
+    ; point <name>
+    DECL E6AXIS X<name>={A1 a1, ..., A6 a6, E1 0.0, ..., E6 0.0}
+    ; pair tag: checked by the .src of the same export
+    DECL BOOL CRB_<16 hex>=TRUE
+    ENDDAT
+
+and the .src::
+
+    DEF <name>()
+    ; <header lines>
+    ; pair: <name>.dat sha256 <hash of the .dat>
+    IF NOT CRB_<16 hex> THEN
+      HALT
+    ENDIF
+    BAS(#INITMOV,0)
+    $BASE={X 0.0, Y 0.0, Z 0.0, A 0.0, B 0.0, C 0.0}
+    $TOOL=TOOL_default
+    $LOAD=LOAD_default
+    ; instruction <label> (verified duration <s> s)
+    $VEL_AXIS[1]=<%>  ... $VEL_AXIS[6]=<%>                  joint moves
+    $ACC_AXIS[1]=<%>  ... $ACC_AXIS[6]=<%>
+    PTP X<name>                                             home, movej, moveabsj
+    $VEL.CP=<m/s>                                           movel
+    LIN X<name>
+    WAIT SEC <s>                                            wait
+    $OUT[<n>]=TRUE                                          set_output (or FALSE)
+    $TIMER_STOP[1]=TRUE                                     wait_input, bounded:
+    $TIMER[1]=-<timeout ms>
+    $TIMER_STOP[1]=FALSE
+    WAIT FOR ($IN[<n>]==TRUE) OR $TIMER_FLAG[1]
+    $TIMER_STOP[1]=TRUE
+    $TOOL=TOOL_<tool>                                       tool (then its $LOAD)
+    $LOAD=LOAD_<tool>_<payload>                             payload
+    END
+
+Units: E6POS/FRAME X, Y, Z in mm and A, B, C in deg as ZYX Euler angles
+(R = Rz(A)·Ry(B)·Rx(C)); E6AXIS in deg (revolute) and mm (prismatic);
+$VEL.CP in m/s; $VEL_AXIS/$ACC_AXIS in % of the joint's limits (rounded
+down: never faster than verified); LOAD mass kg, centre of mass mm with
+its principal axes (A, B, C), principal moments J in kg·m²; times s; the
+wait_input timeout in integer ms of $TIMER (rounded to the nearest ms).
+KRL's WAIT FOR has no timeout of its own: the bounded form above waits
+until the input has the value or $TIMER[1] reaches 0 ($TIMER_FLAG[1]),
+i.e. at most the timeout, with no loop. E6POS are the active tool's TCP in
+$BASE, set to the null frame: the robot base when $ROBROOT is $WORLD's
+origin. S is the IK branch's Status (:func:`crobots_drake.robot.opw.kuka_status`),
+T the Turn of the axis values (bit i: axis i + 1 negative). $LOAD is the
+whole load on the flange (tool and payload as one body). A 3-joint
+positioner (no orientation) keeps joint targets only (``PTP`` E6AXIS,
+a movel through via points with ``C_PTP``) and sets no $TOOL/$LOAD.
+
+The .src names its .dat's sha256 and both carry the pair tag, so a torn
+pair is detected (:func:`read_krl_pair`) and does not link. Source: KUKA,
+*KUKA System Software 8.x, Operating and programming instructions for
+system integrators* (``PTP``, ``LIN``, ``WAIT SEC``, ``WAIT FOR``,
+``$VEL_AXIS``, ``$ACC_AXIS``, ``$VEL.CP``, ``$APO.CPTP``, ``$TOOL``,
+``$BASE``, ``$LOAD``, ``$OUT``, ``$IN``, ``$TIMER``, ``$TIMER_STOP``,
+``$TIMER_FLAG``, ``BAS``, ``E6POS``, ``E6AXIS``, ``FRAME``, ``LOAD``).
 """
 
 import contextlib
@@ -19,17 +81,22 @@ from pathlib import Path
 import numpy as np
 
 from crobots_drake.errors import ExportError
-from crobots_drake.export.data import Units
+from crobots_drake.export.controller import (
+    combined_load, matrix_of_quat, principal_axes, zyx_deg_of)
+from crobots_drake.export.data import DEFAULT_TOOL, Units
 from crobots_drake.export.identifiers import LANGUAGES, make_identifier
 from crobots_drake.export.writers.base import Writer, stage
 from crobots_drake.export.writers.common import (
-    NUM_CONTROLLER_AXES, axis_map_lines, declaration_lines, header_lines, positive,
+    NUM_CONTROLLER_AXES, axis_map_lines, declaration_lines, fill_axes, header_lines, positive,
     program_lines, require, robot_num, robot_program, text_of)
+from crobots_drake.export.writers.equipment import (
+    loads_in_use, require_tools, tcp_pose, tools_in_use, turn_bits, uses_equipment)
 from crobots_drake.fileio import commit, litter_path, pause_point, sweep_litter
 
 NATIVE_UNITS = Units("mm", "deg")
 MIN_VEL_PERCENT = 1          # % of the joint limit, the smallest $VEL_AXIS
-VIA_BLEND = "C_PTP"          # approximation of the via points of a movel
+VIA_BLEND = "C_PTP"          # approximation of the via points of a positioner's movel
+TIMER = 1                    # the $TIMER a bounded wait_input counts on
 _AXES = [f"A{i}" for i in range(1, NUM_CONTROLLER_AXES + 1)]
 PAIR_LINE = re.compile(r"^; pair: (?P<dat>\S+) sha256 (?P<sha>[0-9a-f]{64})$", re.M)
 
@@ -90,31 +157,81 @@ def _sha256(text):
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def render_krl(data, *, name):
-    """A KUKA KRL program: ``(dat_text, src_text)``.
+def acc_axis_percent(joint_accels, joint_acceleration_limits):
+    """KRL ``$ACC_AXIS`` percentages (INT 1..100) of the peak ``|q̈|``, rounded down."""
+    return vel_axis_percent(joint_accels, joint_acceleration_limits)
 
-    The .dat declares ``DECL E6AXIS X<point>={A1 ..., ..., A6 ..., E1 0.0, ...,
-    E6 0.0}`` (deg for revolute, mm for prismatic axes, unused axes 0) and
-    the pair tag ``DECL BOOL CRB_<16 hex>=TRUE``; the .src has ``DEF
-    <name>()``, the header line ``; pair: <name>.dat sha256 <hash of the
-    .dat>``, a check of the pair tag (``IF NOT CRB_<hex> THEN`` / ``HALT`` /
-    ``ENDIF``: a .src beside another export's .dat does not link), then every
-    instruction in order, headed by ``; instruction <label> (verified
-    duration <s> s)``: a move sets ``$VEL_AXIS[i]`` (when joint limits are
-    given) and makes ``PTP X<point>`` (via points of a movel with ``C_PTP``
-    blending, ``$APO.CPTP=1``), a wait is ``WAIT SEC <s>``; then ``END``.
-    """
+
+def _frame_text(p_m, R):
+    """``{X x, Y y, Z z, A a, B b, C c}`` (mm, deg ZYX) of a pose."""
+    xyz = np.asarray(p_m, float) * 1000.0
+    abc = zyx_deg_of(R)
+    return "{" + ", ".join(f"{k} {robot_num(v)}" for k, v in zip("XYZABC", [*xyz, *abc])) + "}"
+
+
+def load_text(mass, com_m, inertia):
+    """A KRL LOAD value ``{M m, CM {X,Y,Z,A,B,C}, J {X,Y,Z}}`` (kg, mm/deg, kg·m²)."""
+    moments, R = principal_axes(inertia)
+    J = ", ".join(f"{k} {robot_num(v)}" for k, v in zip("XYZ", np.maximum(moments, 0.0)))
+    return f"{{M {robot_num(mass)}, CM {_frame_text(com_m, R)}, J {{{J}}}}}"
+
+
+def _equipment(data):
+    """(.dat lines, {tool: ident}, {(tool, payload): ident}) of the tool frames and loads."""
+    tools = require_tools(data, "krl")
+    lines, tool_ids, load_ids, taken = [], {}, {}, []
+    for name in tools_in_use(data):
+        tool = tools[name]
+        ident = make_identifier(f"TOOL_{name}", language="krl", taken=taken)
+        taken.append(ident)
+        tool_ids[name] = ident
+        lines += [f"; tool {name}: TCP on the flange",
+                  f"DECL FRAME {ident}={_frame_text(tool.p_FlangeTcp, matrix_of_quat(tool.quat_FlangeTcp))}"]
+    for tool_name, payload in loads_in_use(data):
+        load = None
+        if payload is not None:
+            if data.payloads is None or payload not in data.payloads:
+                raise ExportError(f"payloads: the cycle picks up {payload!r}, which "
+                                  f"ExportData.payloads does not give")
+            load = data.payloads[payload]
+        mass, com, inertia = combined_load(tools[tool_name], load)
+        ident = make_identifier(f"LOAD_{tool_name}" + (f"_{payload}" if payload else ""),
+                                language="krl", taken=taken)
+        taken.append(ident)
+        load_ids[(tool_name, payload)] = ident
+        what = f"tool {tool_name}" + (f" carrying {payload}" if payload else "")
+        lines += [f"; load on the flange: {what}",
+                  f"DECL LOAD {ident}={load_text(mass, com, inertia)}"]
+    return lines, tool_ids, load_ids, taken
+
+
+def render_krl(data, *, name):
+    """A KUKA KRL program: ``(dat_text, src_text)`` (forms: the module docstring)."""
     scales = NATIVE_UNITS.joint_scales(data.joint_types)
     joint_speeds = require(data, "joint_speeds", "krl")
     limits = data.joint_velocity_limits
+    acc_limits = data.joint_acceleration_limits
     # A zero speed (axis or move not moving, e.g. the first move to the start
     # point) gets the axis's smallest speed in the program instead.
     moving_speeds = np.column_stack(
         [positive(column, 0.0) for column in joint_speeds.T])
-    groups, declarations, _ = robot_program(data, "krl", prefix="X")
-    header = header_lines(
-        data, "krl", "E6AXIS A1..A6 in deg (revolute) and mm (prismatic, linear axis); "
-        "WAIT SEC in s")
+    moving_accels = None
+    if acc_limits is not None and data.joint_accels is not None:
+        moving_accels = np.column_stack(
+            [positive(column, 0.0) for column in data.joint_accels.T])
+    equipped = data.oriented or uses_equipment(data)
+    eq_lines, tool_ids, load_ids, taken = _equipment(data) if equipped else ([], {}, {}, [])
+    if data.oriented and data.kuka_status is None:
+        joint_poses = False
+    else:
+        joint_poses = True
+    groups, declarations, _ = robot_program(data, "krl", prefix="X", taken=taken,
+                                            joint_poses=joint_poses)
+    units = "E6AXIS A1..A6 in deg (revolute) and mm (prismatic, linear axis); WAIT SEC in s"
+    if equipped:
+        units += ("; E6POS/FRAME X Y Z in mm, A B C in deg (R = Rz(A) Ry(B) Rx(C)); "
+                  "$VEL.CP in m/s; LOAD M kg, CM mm/deg, J kg*m^2")
+    header = header_lines(data, "krl", units)
     header += axis_map_lines(data, axis_names=_AXES, units=NATIVE_UNITS)
     header.append("  E1..E6 = 0 (no external axes)")
     if limits is not None:
@@ -127,28 +244,79 @@ def render_krl(data, *, name):
     else:
         header.append("speeds: no joint velocity limits given, $VEL_AXIS NOT set: "
                       "the controller's current values apply")
+    if moving_accels is not None:
+        header.append("accelerations: $ACC_AXIS[i] = peak joint acceleration of the timed "
+                      "move as % of the joint's acceleration limit, rounded down, at least 1 %")
+    if equipped:
+        header.append("LIN: $VEL.CP = the programmed TCP speed, else the peak TCP speed of "
+                      "the timed move (m/s)")
+        header.append("poses: E6POS of the active tool's TCP in $BASE = the robot base "
+                      "($BASE set to the null frame: $WORLD = $ROBROOT assumed); S from the "
+                      "verified IK branch, T bit i = axis i+1 negative")
+        header.append(f"wait_input: a bounded WAIT FOR on $TIMER[{TIMER}] (ms, rounded)")
+        header.append("loads: $LOAD is the whole load on the flange (tool plus payload)")
     comment_lines = [f"; {line}" for line in header]
     ext = ", ".join(f"E{k} 0.0" for k in range(1, 7))
-    dat = [f"DEFDAT {name} PUBLIC", *comment_lines]
-    dat += declaration_lines(
-        declarations, scales=scales, comment="; ",
-        declare=lambda ident, axes: "DECL E6AXIS {}={{{}, {}}}".format(
-            ident, ", ".join(f"A{k + 1} {robot_num(v)}" for k, v in enumerate(axes)), ext))
+    dat = [f"DEFDAT {name} PUBLIC", *comment_lines, *eq_lines]
 
-    def vel_axis(g):
-        if limits is None:
-            return []
-        percent = vel_axis_percent(moving_speeds[g.instruction.point], limits)
-        return [f"$VEL_AXIS[{k + 1}]={p}" for k, p in enumerate(percent)]
+    def declare(decl):
+        if decl.kind == "pose":
+            R, p = tcp_pose(data, decl.row)
+            frame = _frame_text(p, R)[1:-1]
+            status = int(data.kuka_status[decl.row]) if data.kuka_status is not None else 2
+            turn = turn_bits(data.qs[decl.row])
+            return f"DECL E6POS {decl.ident}={{{frame}, S {status}, T {turn}, {ext}}}"
+        axes = fill_axes(decl.q * scales)
+        return "DECL E6AXIS {}={{{}, {}}}".format(
+            decl.ident, ", ".join(f"A{k + 1} {robot_num(v)}" for k, v in enumerate(axes)), ext)
 
-    body = []
+    dat += declaration_lines(declarations, comment="; ", declare=declare)
+
+    def before(g):
+        row = g.instruction.point
+        if data.is_cartesian(row) and g.instruction.kind == "movel":
+            v = require(data, "tcp_speeds", "krl")[row]
+            return [f"$VEL.CP={robot_num(max(v, 1e-4))}"]
+        out = []
+        if limits is not None:
+            percent = vel_axis_percent(moving_speeds[row], limits)
+            out += [f"$VEL_AXIS[{k + 1}]={p}" for k, p in enumerate(percent)]
+        if moving_accels is not None:
+            percent = acc_axis_percent(moving_accels[row], acc_limits)
+            out += [f"$ACC_AXIS[{k + 1}]={p}" for k, p in enumerate(percent)]
+        return out
+
+    def move(step):
+        if step.kind == "via":
+            return f"PTP {step.ident} {VIA_BLEND}"
+        kind = next(g.instruction.kind for g in groups if g.instruction.point == step.row)
+        return f"{'LIN' if step.kind == 'pose' and kind == 'movel' else 'PTP'} {step.ident}"
+
+    def still(ins):
+        if ins.kind == "set_output":
+            return [f"$OUT[{ins.signal.number}]={'TRUE' if ins.signal.value else 'FALSE'}"]
+        if ins.kind == "wait_input":
+            sig = ins.signal
+            ms = int(round(ins.wait * 1000.0))
+            return [f"$TIMER_STOP[{TIMER}]=TRUE", f"$TIMER[{TIMER}]=-{ms}",
+                    f"$TIMER_STOP[{TIMER}]=FALSE",
+                    f"WAIT FOR ($IN[{sig.number}]=={'TRUE' if sig.value else 'FALSE'}) OR "
+                    f"$TIMER_FLAG[{TIMER}]",
+                    f"$TIMER_STOP[{TIMER}]=TRUE"]
+        if ins.kind == "tool":
+            return [f"$TOOL={tool_ids[ins.tool]}", f"$LOAD={load_ids[(ins.tool, ins.payload)]}"]
+        if ins.kind == "payload":
+            return [f"$LOAD={load_ids[(ins.tool, ins.payload)]}"]
+        raise ExportError(f"instruction {ins.label!r}: {ins.kind} has no KRL form")
+
+    body = ["BAS(#INITMOV,0)"]
+    if equipped:
+        body += ["$BASE={X 0.0, Y 0.0, Z 0.0, A 0.0, B 0.0, C 0.0}",
+                 f"$TOOL={tool_ids[DEFAULT_TOOL]}", f"$LOAD={load_ids[(DEFAULT_TOOL, None)]}"]
     if any(step.kind == "via" for g in groups for step in g.steps):
         body.append("$APO.CPTP=1")
-    body += program_lines(
-        groups, comment="; ", before_moves=vel_axis,
-        wait=lambda seconds: f"WAIT SEC {robot_num(seconds)}",
-        move=lambda step: f"PTP {step.ident}" + (f" {VIA_BLEND}" if step.kind == "via"
-                                                  else ""))
+    body += program_lines(groups, comment="; ", before_moves=before, move=move, still=still,
+                          wait=lambda seconds: f"WAIT SEC {robot_num(seconds)}")
     # The pair tag: a digest of both files' content, declared in the .dat and
     # checked by the .src, so the two files of one export link only together.
     tag = "CRB_" + _sha256("\n".join(dat) + "\0" + "\n".join(body))[:16]
@@ -282,5 +450,5 @@ WRITER = Writer(
     files=krl_paths, write=write_pair, stem=krl_program_name,
     render=lambda data, job: render_krl(data, name=job.name))
 
-__all__ = ["WRITER", "krl_paths", "krl_program_name", "read_krl_pair", "render_krl",
+__all__ = ["WRITER", "acc_axis_percent", "krl_paths", "load_text", "krl_program_name", "read_krl_pair", "render_krl",
            "vel_axis_percent", "write_pair"]
