@@ -148,7 +148,10 @@ def zyx_deg_of(R):
     else:
         a = math.atan2(R[1, 0], R[0, 0])
         c = math.atan2(R[2, 1], R[2, 2])
-    return np.degrees([a, b, c])
+    abc = np.degrees([a, b, c])
+    # -180° and +180° are one angle: write +180° (atan2's -π of a rounded -0.0).
+    abc[np.abs(abc + 180.0) < 1e-9] = 180.0
+    return abc
 
 
 def matrix_of_zyx_deg(abc):
@@ -176,13 +179,15 @@ def rotvec_of(R):
 def principal_axes(inertia):
     """``(moments (3,), R (3, 3))``: inertia = R·diag(moments)·Rᵀ, det R = +1.
 
-    Moments ascending; an isotropic (or zero) inertia gives R = I.
+    An inertia that is already diagonal keeps its axes (R = I, moments in
+    x, y, z order); otherwise the moments are ascending.
     """
     inertia = np.asarray(inertia, float)
+    scale = max(float(np.max(np.abs(inertia))), 1e-300)
+    off = inertia - np.diag(np.diag(inertia))
+    if np.max(np.abs(off)) <= 1e-12 * scale:
+        return np.diag(inertia).copy(), np.eye(3)   # already principal: keep the axes
     moments, R = np.linalg.eigh(0.5 * (inertia + inertia.T))
-    scale = max(float(np.max(np.abs(moments))), 1e-300)
-    if np.ptp(moments) <= 1e-12 * scale:
-        return moments, np.eye(3)
     if np.linalg.det(R) < 0:
         R[:, 2] = -R[:, 2]
     return moments, R

@@ -17,26 +17,82 @@ pipeline's export stage (:func:`crobots_drake.pipeline.export_checked`) calls
 it and the writers, and never plans or checks again.
 """
 
+import datetime
+
 import numpy as np
 
-from crobots_drake.export.data import ExportData, ExportInstruction, SampledTrajectory
+from crobots_drake.export.controller import (
+    ExportPayload, ExportSignal, ExportTool, quat_of)
+from crobots_drake.export.data import (
+    DEFAULT_TOOL, ExportData, ExportInstruction, SampledTrajectory)
 
 VIA_STEP = 0.02   # m between via points of a straight-line move
 _SPEED_SAMPLES = 401
 
 
 def _move_peaks(scene, seg, dof):
-    """Peak ``|q̇|`` (dof,), peak ``|q̈|`` (dof,) and peak TCP speed (m/s) of a move.
+    """Peak ``|q̇|`` (dof,), peak ``|q̈|`` (dof,), peak TCP speed (m/s) and peak
+    TCP acceleration (m/s², central differences of the sampled TCP path) of a move.
 
     A move without a path (already at its target) has zero peaks.
     """
     if seg.path is None:
-        return np.zeros(dof), np.zeros(dof), 0.0
+        return np.zeros(dof), np.zeros(dof), 0.0, 0.0
     ts = np.linspace(0.0, seg.path.duration, _SPEED_SAMPLES)
     qs, qds, qdds = seg.path.sample(ts)
     J = scene.kinematics.jacobian(qs)                      # (n, 3, dof) in B
-    v_tcp = np.linalg.norm(np.einsum("nij,nj->ni", J, qds), axis=1)
-    return np.abs(qds).max(axis=0), np.abs(qdds).max(axis=0), float(v_tcp.max())
+    v = np.einsum("nij,nj->ni", J, qds)
+    v_tcp = np.linalg.norm(v, axis=1)
+    a_tcp = np.linalg.norm(np.gradient(v, ts, axis=0), axis=1) if len(ts) > 2 else [0.0]
+    return (np.abs(qds).max(axis=0), np.abs(qdds).max(axis=0), float(v_tcp.max()),
+            float(np.max(a_tcp)))
+
+
+def export_tool(spec):
+    """The :class:`ExportTool` of a :class:`~crobots_drake.robot.spec.ToolSpec` (None:
+    the bare flange). Its centre of mass defaults to the middle of the tool
+    (half its TCP offset), its inertia to a point mass."""
+    from crobots_drake.robot.wrist import rpy_rotation
+    from crobots_drake.workcell.equipment import inertia_matrix
+    if spec is None:
+        return ExportTool(p_FlangeTcp=np.zeros(3), quat_FlangeTcp=np.array([1.0, 0, 0, 0]))
+    p = np.asarray(spec.p_WristTcp, float)
+    R = rpy_rotation(np.radians(np.asarray(spec.rpy_deg, float)))
+    return ExportTool(
+        p_FlangeTcp=p, quat_FlangeTcp=quat_of(R), mass=float(spec.mass),
+        p_com=0.5 * p if spec.p_com is None else np.asarray(spec.p_com, float),
+        inertia=(np.zeros((3, 3)) if spec.inertia is None
+                 else inertia_matrix(spec.inertia, where="tool inertia")))
+
+
+def export_payload(config):
+    """The :class:`ExportPayload` of a cell's :class:`PayloadConfig`."""
+    from crobots_drake.workcell.equipment import inertia_matrix
+    return ExportPayload(
+        mass=float(config.mass), p_com=np.asarray(config.p_com, float),
+        inertia=(np.zeros((3, 3)) if config.inertia is None
+                 else inertia_matrix(config.inertia, where="payload inertia")))
+
+
+def _signal(scene, ins):
+    """The ExportSignal of a set_output / wait_input (None for the others)."""
+    if ins.signal is None:
+        return None
+    name, value = ins.signal
+    table = scene.config.outputs if ins.kind == "set_output" else scene.config.inputs
+    config = table[name]
+    return ExportSignal(name=name, number=int(config.number), value=bool(value),
+                        controller_name=config.controller_name)
+
+
+def _vendor_codes(kin, qs):
+    """(ABB confdata (N, 4), KUKA status (N,)) of joint values qs, or None each
+    for a robot without them (not an arm with a spherical wrist)."""
+    try:
+        return (np.asarray(kin.abb_confdata(qs), int).reshape(-1, 4),
+                np.asarray(kin.kuka_status(qs), int).reshape(-1))
+    except (ValueError, AttributeError):
+        return None, None
 
 
 def _via_points(seg, dof):
@@ -100,28 +156,72 @@ def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
     simulated_note : str
         How the simulated path was obtained (DXF header).
     """
+    from crobots_drake.program import scene_for_load
     dof = scene.robot.dof
     names, p_W, qs, kinds = [], [], [], []
-    tcp_speeds, joint_speeds, joint_accels, vias = [], [], [], []
-    instructions = []
+    tcp_speeds, tcp_accels, joint_speeds, joint_accels, vias = [], [], [], [], []
+    instructions, poses, cartesian, codes = [], [], [], []
+    oriented = bool(getattr(scene.kinematics, "has_orientation", False))
+    scenes = {}
+
+    def scene_of(ins):
+        """The scene of the instruction's load (the tool sets the TCP)."""
+        key = (ins.tool, ins.payload)
+        if key not in scenes:
+            scenes[key] = scene_for_load(scene, tool=ins.tool, payload=ins.payload,
+                                         where=ins.where)
+        return scenes[key]
+
     for seg in cycle.segments:
         ins = seg.instruction
         move = ins.is_move
         instructions.append(ExportInstruction(
             index=ins.index, label=seg.label, kind=ins.kind, duration=seg.duration,
+            signal=_signal(scene, ins), tool=ins.tool, payload=ins.payload,
+            tcp_speed=ins.tcp_speed,
             **({"point": len(names)} if move else {"wait": ins.wait})))
         if not move:
             continue
+        active = scene_of(ins)
         names.append(ins.target)
         qs.append(seg.q_end)
-        p_W.append(scene.p_WTcp(seg.q_end))
+        p_W.append(active.p_WTcp(seg.q_end))
         kinds.append(ins.kind)
         vias.append(_via_points(seg, dof) if ins.kind == "movel" else None)
-        v, a, v_tcp = _move_peaks(scene, seg, dof)
+        v, a, v_tcp, a_tcp = _move_peaks(active, seg, dof)
         joint_speeds.append(v)
         joint_accels.append(a)
-        tcp_speeds.append(v_tcp)
+        given = ins.tcp_speed if ins.kind == "movel" else None
+        tcp_speeds.append(v_tcp if given is None else float(given))
+        tcp_accels.append(a_tcp)
+        cartesian.append(ins.kind in ("movej", "movel") and ins.branch is not None)
+        if oriented:
+            R_BT, p_BT = active.kinematics.forward_pose(seg.q_end)
+            poses.append((p_BT, quat_of(R_BT)))
+            codes.append(_vendor_codes(active.kinematics, seg.q_end))
+    equipped = oriented or any(ins.kind in ("tool", "payload") for ins in instructions)
+    tools = payloads = None
+    if equipped:
+        tools = {DEFAULT_TOOL: export_tool(scene.spec.tool if scene.spec else None)}
+        for ins in instructions:
+            if ins.tool != DEFAULT_TOOL and ins.tool not in tools:
+                tools[ins.tool] = export_tool(scene.config.tools[ins.tool])
+            if ins.payload is not None:
+                payloads = payloads or {}
+                payloads.setdefault(ins.payload,
+                                    export_payload(scene.config.payloads[ins.payload]))
+    confdata = kuka_status = None
+    if codes and all(c[0] is not None for c in codes):
+        confdata = np.array([c[0][0] for c in codes])
+        kuka_status = np.array([c[1][0] for c in codes])
     return ExportData(
+        cell_name=scene.name,
+        created=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        p_BTcp=np.array([p for p, _ in poses]).reshape(-1, 3) if oriented and poses else None,
+        quat_BTcp=np.array([q for _, q in poses]).reshape(-1, 4) if oriented and poses else None,
+        cartesian=cartesian, confdata=confdata, kuka_status=kuka_status,
+        joint_acceleration_limits=getattr(scene.robot, "acceleration_limits", None),
+        tcp_accels=np.array(tcp_accels), tools=tools, payloads=payloads,
         robot_name=getattr(scene.robot, "model", "") or scene.robot.configuration,
         convention=getattr(scene.robot, "convention", None),
         joint_names=list(scene.robot.joint_names),

@@ -193,7 +193,13 @@ def _keys(data, cycle):
             continue
         i = ins.point
         if data.is_cartesian(i):
-            keys.append(("pose", data.point_names[i], tuple(data.qs[i]), ins.tool))
+            # The same pose (to 1e-9 m and 1e-9 of the quaternion) on the same
+            # branch with the same tool is one declaration.
+            keys.append(("pose", data.point_names[i], tuple(np.round(data.p_BTcp[i], 9)),
+                         tuple(np.round(data.quat_BTcp[i], 9)),
+                         None if data.confdata is None else tuple(data.confdata[i]),
+                         None if data.kuka_status is None else int(data.kuka_status[i]),
+                         tuple(np.signbit(data.qs[i])), ins.tool))
             labels.append(data.point_names[i])
             continue
         via = None if data.via_qs is None else data.via_qs[i]

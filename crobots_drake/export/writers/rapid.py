@@ -168,8 +168,10 @@ def render_rapid(data, *, module_name):
         header.append("poses: robtargets are the active tool's TCP in wobj0 = the robot's "
                       "base frame; confdata [cf1,cf4,cf6,cfx] from the verified IK branch")
     if equipped:
-        header.append(f"tools: tooldata tframe on tool0 (the flange); a massless tool is "
-                      f"written with {MIN_TOOL_MASS} kg (ABB's tool0)")
+        light = [n for n in tool_ids if data.tools[n].mass < MIN_TOOL_MASS]
+        header.append("tools: tooldata tframe on tool0 (the flange)" + (
+            f"; massless tool(s) {', '.join(light)} written with {MIN_TOOL_MASS} kg "
+            "(ABB's tool0)" if light else ""))
     lines = [f"MODULE {module_name}", *(f"  ! {line}" for line in header)]
     for name, ident in tool_ids.items():
         what = "the robot's own tool" if name == DEFAULT_TOOL else f"tool {name}"
