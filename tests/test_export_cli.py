@@ -310,10 +310,11 @@ def test_krl_pair(runs, ref):
             m = re.fullmatch(r"; instruction \d+: (\w+) (\w+) \(verified .*\)", line)
             comment = m.group(2) if m else comment
             continue
-        if (re.fullmatch(r"IF NOT CRB_[0-9a-f]{16} THEN|  HALT|ENDIF|WAIT SEC [0-9.]+", line)):
+        if (re.fullmatch(r"IF NOT CRB_[0-9a-f]{16} THEN|  HALT|ENDIF|WAIT SEC [0-9.]+"
+                         r"|BAS\(#INITMOV,0\)", line)):
             continue
-        if line.startswith("$VEL_AXIS") or line == "$APO.CPTP=1":
-            m = re.fullmatch(r"\$VEL_AXIS\[([1-3])\]=(\d+)", line)
+        if line.startswith(("$VEL_AXIS", "$ACC_AXIS")) or line == "$APO.CPTP=1":
+            m = re.fullmatch(r"\$(?:VEL|ACC)_AXIS\[([1-3])\]=(\d+)", line)
             assert m is None or 1 <= int(m.group(2)) <= 100, line
             continue
         m = re.fullmatch(r"PTP (\w+)( C_PTP)?", line)
