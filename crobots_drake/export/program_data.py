@@ -1,16 +1,25 @@
 """From a checked, timed program to :class:`ExportData` (the writers' input).
 
-One row per move (home, movej, movel) of the program, in program order, and
-one :class:`ExportInstruction` per instruction (waits included) with the
-label and the verified duration the check report gives it. The speeds come
-from the timed trajectory: each move's peak joint speeds, joint
-accelerations and TCP speed. A ``movel`` carries via points: the joint
-configurations of its verified straight line, every :data:`VIA_STEP` m (at
-least one for any line that moves), so the robot-language exports (which
-write joint moves) follow the line the check verified; a ``movel`` of zero
-length is a move to where the robot already is. For a robot of more than
-three joints each target also carries its TCP orientation in W
-(:func:`tcp_orientations`, from Drake's frames of the scene).
+One row per move (home, movej, moveabsj, movel) of the program, in program
+order, and one :class:`ExportInstruction` per instruction (waits, I/O, tool
+and payload changes included) with the label and the verified duration the
+check report gives it, its signal (number and controller name from the
+cell's ``outputs``/``inputs``) and the active tool and payload. The speeds
+come from the timed trajectory: each move's peak joint speeds, joint
+accelerations, TCP speed and TCP acceleration; a ``movel`` with
+``tcp_speed_mm_s`` carries that speed instead. A ``movel`` carries via
+points: the joint configurations of its verified straight line, every
+:data:`VIA_STEP` m (at least one for any line that moves), which a
+positioner's robot-language exports (joint moves only) follow; a ``movel``
+of zero length is a move to where the robot already is.
+
+For a robot that orients its tool each target also carries its TCP pose in
+the base frame (the active tool's, from the kinematics of the load's scene,
+:func:`crobots_drake.program.scene_for_load`), its ABB confdata and KUKA
+Status, whether it was taught as a pose, and the cell's tools and payloads
+the program uses (:func:`export_tool`, :func:`export_payload`); the TCP
+orientation in W comes from Drake's frames of the scene
+(:func:`tcp_orientations`).
 
 :func:`make_export_data` is all the writers need from a checked cycle; the
 pipeline's export stage (:func:`crobots_drake.pipeline.export_checked`) calls

@@ -18,32 +18,45 @@ Formats (``format=``), one module each:
 ``teach`` (:mod:`.teach`)
     The thesis's ASCII point file: one ``(x y z)`` TCP point per line, in m.
 ``rapid`` (:mod:`.rapid`)
-    ABB RAPID module: ``CONST jointtarget`` (deg for revolute, mm for
-    prismatic axes), ``MoveAbsJ`` with a ``speeddata`` declared from the
-    timed peak TCP speed (mm/s), ``WaitTime`` for a wait.
+    ABB RAPID module: ``PERS tooldata``/``loaddata``, ``CONST robtarget``
+    (mm, quaternion, confdata of the IK branch, extax 9E9) and
+    ``jointtarget`` (ABB's convention, deg/mm), ``MoveL``/``MoveJ`` to
+    robtargets, ``MoveAbsJ`` to jointtargets, speeddata (a predefined vN or
+    a ``CONST speeddata``, mm/s), ``fine`` zones, ``WaitTime``, ``SetDO``/
+    ``Reset``, ``WaitDI ... \\MaxTime``, ``GripLoad``.
 ``krl`` (:mod:`.krl`)
-    KUKA KRL ``.src``/``.dat`` pair: ``DECL E6AXIS`` targets in the .dat,
-    ``PTP`` moves and ``WAIT SEC`` in the .src, ``$VEL_AXIS[i]`` from the
-    timed peak joint speed as a percentage of the joint limit when limits are
-    given. The .src names its .dat's sha256 and both carry a pair tag, so a
-    torn pair is detected (:func:`~.krl.read_krl_pair`) and does not link.
+    KUKA KRL ``.src``/``.dat`` pair: ``E6POS`` (mm, ZYX deg, S/T),
+    ``E6AXIS`` (KUKA's convention), ``FRAME`` tools and ``LOAD`` data in the
+    .dat; ``BAS(#INITMOV,0)``, ``$BASE``/``$TOOL``/``$LOAD``, ``LIN`` with
+    ``$VEL.CP`` (m/s), ``PTP`` with ``$VEL_AXIS``/``$ACC_AXIS`` (%),
+    ``WAIT SEC``, ``$OUT[n]``, a bounded ``WAIT FOR $IN[n]`` on a ``$TIMER``
+    in the .src. The .src names its .dat's sha256 and both carry a pair
+    tag, so a torn pair is detected (:func:`~.krl.read_krl_pair`) and does
+    not link.
 ``urscript`` (:mod:`.urscript`)
-    Universal Robots script: ``movej([q1..q6], a=, v=)`` in rad, rad/s, rad/s²,
-    ``sleep`` for a wait.
+    Universal Robots script: ``set_tcp``, ``set_payload``, ``movel(p[...])``
+    (m, rotation vector), ``movej([...])`` (rad, UR's convention),
+    ``sleep``, ``set_digital_out``, and a bounded wait for an input.
 ``dxf`` (:mod:`.dxf`)
     The taught and simulated TCP paths as 3D polylines (layers TAUGHT_PATH,
     SIMULATED_PATH, PLANNED_PATH), taught points as POINT (TAUGHT_POINTS) with
     TEXT labels (TAUGHT_LABELS), in m or mm ($INSUNITS 6 or 4).
 
 The robot languages write every instruction of the verified cycle (home,
-movej, movel, wait) in program order, each headed by a comment
+movej, moveabsj, movel, wait, set_output, wait_input, tool, payload) in
+program order, each headed by a comment
 ``instruction <label> (verified duration <s> s)`` with the check report's
 label. Program, module and point names are sanitised against each
 language's identifier rules and reserved words
 (:mod:`crobots_drake.export.identifiers`). Plant joint ``i`` (0-based) is
 controller axis ``i + 1``; unused axes and all external axes are 0 (RAPID
 external axes 9E9, "not used"). Each file's header comment states the
-mapping and the units (:mod:`.common`).
+mapping, the units, the cell, the date and the verdict (:mod:`.common`). A
+robot that orients its tool gets Cartesian targets (the active tool's TCP
+in its base frame) and a ``movel`` is the controller's own straight line; a
+3-joint positioner keeps joint targets (a movel through via points). Each
+writer's module docstring lists the exact statement forms it writes, which
+the importers read back.
 
 Number format: CSV/JSON/DXF use Python's shortest round-trip ``repr``;
 robot-language files use the same digits in fixed-point notation (no exponent,
