@@ -385,3 +385,68 @@ def test_an_integer_ms_timeout_and_rounding(tmp_path, six_axis):
     dat, src = export(data=dataclasses.replace(data, instructions=instructions),
                       format="krl", path=tmp_path / "t.src")
     assert "$TIMER[1]=-123\n" in src.read_text()
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"quat_BTcp": None}, r"p_BTcp and quat_BTcp: give both"),
+    ({"confdata": np.zeros((2, 4))}, r"confdata: shape \(2, 4\), expected \(6, 4\)"),
+    ({"kuka_status": np.zeros(7)}, r"kuka_status: shape \(7,\), expected \(6\)"),
+    ({"cartesian": [True]}, r"cartesian: 1 entries for 6 points"),
+    ({"joint_acceleration_limits": np.zeros(6)}, r"joint_acceleration_limits: must be > 0"),
+    ({"tcp_accels": -np.ones(6)}, r"tcp_accels: peak speeds/accelerations must be >= 0"),
+])
+def test_bad_controller_fields_are_named(tmp_path, six_axis, change, match):
+    data, _, _ = six_axis
+    with pytest.raises(ExportError, match=match):
+        export(data=dataclasses.replace(data, **change), format="rapid",
+               path=tmp_path / "a.mod")
+
+
+@pytest.mark.parametrize("k, change, match", [
+    (2, {"signal": None}, r"instructions\[2\]: a set_output needs signal="),
+    (2, {"wait": 0.5}, r"instructions\[2\]\.wait = 0\.5: a set_output holds for 0 s"),
+    (7, {"signal": ExportSignal("grip", 1, True)}, r"instructions\[7\]: a wait has no signal"),
+    (6, {"payload": "box"}, r"instructions\[6\]\.payload = 'box': not in payloads"),
+    (5, {"signal": ExportSignal("present", -3, True)}, r"signal\.number = -3"),
+])
+def test_bad_instructions_are_named(tmp_path, six_axis, k, change, match):
+    data, _, _ = six_axis
+    instructions = list(data.instructions)
+    instructions[k] = dataclasses.replace(instructions[k], **change)
+    with pytest.raises(ExportError, match=match):
+        export(data=dataclasses.replace(data, instructions=instructions), format="krl",
+               path=tmp_path / "a.src")
+
+
+def test_a_positioner_keeps_joint_targets_with_io(tmp_path):
+    """A 3-joint positioner without tools: MoveAbsJ with tool0, PTP E6AXIS, movej;
+    its outputs and input waits in place all the same."""
+    from export_helpers import make_data
+    data = make_data()
+    instructions = [ExportInstruction(index=k, label=f"{k}: movej {name}",
+                                      kind=kind, point=k)
+                    for k, (kind, name) in enumerate(zip(data.move_kinds, data.point_names))]
+    instructions.insert(2, ExportInstruction(
+        index=90, label="90: set_output lamp = 1", kind="set_output",
+        signal=ExportSignal("lamp", 7, True)))
+    instructions.insert(3, ExportInstruction(
+        index=91, label="91: wait_input go = 0 (timeout 2 s)", kind="wait_input", wait=2.0,
+        signal=ExportSignal("go", 2, False)))
+    data = dataclasses.replace(data, instructions=instructions)
+    export(data=data, format="rapid", path=tmp_path / "p.mod")
+    r = parse_rapid((tmp_path / "p.mod").read_text())
+    moves = [s for ins in r["program"] for s in ins["statements"] if s[0] == "move"]
+    assert {m[4] for m in moves} == {"MoveAbsJ"} and {m[5] for m in moves} == {"tool0"}
+    assert not r["tools"] and not r["robtargets"]
+    stmts = [s[1:] for ins in r["program"] for s in ins["statements"] if s[0] != "move"]
+    assert stmts == [("lamp", True), ("go", False, 2.0, "crb_timed_out")]
+    dat, src = export(data=data, format="krl", path=tmp_path / "p.src")
+    k = parse_krl(dat.read_text(), src.read_text(), "p")
+    assert not k["frames"] and not k["loads"] and "$TOOL" not in src.read_text()
+    assert [s for ins in k["program"] for s in ins["statements"] if s[0] != "move"] == [
+        ("out", 7, True), ("wait_input", 2, False, 2.0)]
+    (path,) = export(data=data, format="urscript", path=tmp_path / "p.script")
+    u = parse_urscript(path.read_text())
+    assert u["init"] == []
+    assert [s for ins in u["program"] for s in ins["statements"]
+            if s[0] not in ("move",)] == [("out", 7, True), ("wait_input", 2, False, 2.0)]

@@ -285,6 +285,34 @@ def validate_payloads(payloads):
     return out
 
 
-__all__ = ["ExportPayload", "ExportSignal", "ExportTool", "combined_load", "matrix_of_quat",
+def check_still_instruction(ins, where, tools, payloads):
+    """Checks a non-move ExportInstruction's own fields: signal, hold time, tool, payload.
+
+    Raises
+    ------
+    ExportError
+        Naming ``where`` and the field.
+    """
+    if ins.kind in ("set_output", "wait_input"):
+        sig = ins.signal
+        if not isinstance(sig, ExportSignal):
+            raise ExportError(f"{where}: a {ins.kind} needs signal=ExportSignal(...)")
+        if not (isinstance(sig.number, int) and sig.number >= 0):
+            raise ExportError(f"{where}.signal.number = {sig.number!r}: expected an "
+                              "integer >= 0")
+        if not isinstance(sig.value, (bool, np.bool_)):
+            raise ExportError(f"{where}.signal.value = {sig.value!r}: expected a bool")
+    elif ins.signal is not None:
+        raise ExportError(f"{where}: a {ins.kind} has no signal")
+    if ins.kind != "wait_input" and ins.kind != "wait" and ins.wait != 0.0:
+        raise ExportError(f"{where}.wait = {ins.wait!r}: a {ins.kind} holds for 0 s")
+    if tools is not None and ins.tool not in tools:
+        raise ExportError(f"{where}.tool = {ins.tool!r}: not in tools ({', '.join(tools)})")
+    if ins.payload is not None and (payloads is None or ins.payload not in payloads):
+        raise ExportError(f"{where}.payload = {ins.payload!r}: not in payloads")
+
+
+__all__ = ["ExportPayload", "ExportSignal", "ExportTool", "check_still_instruction",
+           "combined_load", "matrix_of_quat",
            "matrix_of_zyx_deg", "principal_axes", "quat_of", "rotvec_of", "validate_payloads",
            "validate_tools", "zyx_deg_of"]

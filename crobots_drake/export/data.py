@@ -18,7 +18,7 @@ import numpy as np
 
 from crobots_drake.errors import ExportError
 from crobots_drake.export.controller import (
-    ExportSignal, validate_payloads, validate_tools)
+    ExportSignal, check_still_instruction, validate_payloads, validate_tools)
 
 JOINT_TYPES = ("revolute", "prismatic")
 MOVE_KINDS = ("movej", "moveabsj", "movel", "home")
@@ -493,27 +493,6 @@ def _unit_quaternions(value, name, n):
     return quat
 
 
-def _check_still(ins, where, tools, payloads):
-    """A non-move instruction's own fields: signal, tool, payload."""
-    if ins.kind in ("set_output", "wait_input"):
-        sig = ins.signal
-        if not isinstance(sig, ExportSignal):
-            raise ExportError(f"{where}: a {ins.kind} needs signal=ExportSignal(...)")
-        if not (isinstance(sig.number, int) and sig.number >= 0):
-            raise ExportError(f"{where}.signal.number = {sig.number!r}: expected an "
-                              "integer >= 0")
-        if not isinstance(sig.value, (bool, np.bool_)):
-            raise ExportError(f"{where}.signal.value = {sig.value!r}: expected a bool")
-    elif ins.signal is not None:
-        raise ExportError(f"{where}: a {ins.kind} has no signal")
-    if ins.kind != "wait_input" and ins.kind != "wait" and ins.wait != 0.0:
-        raise ExportError(f"{where}.wait = {ins.wait!r}: a {ins.kind} holds for 0 s")
-    if tools is not None and ins.tool not in tools:
-        raise ExportError(f"{where}.tool = {ins.tool!r}: not in tools ({', '.join(tools)})")
-    if ins.payload is not None and (payloads is None or ins.payload not in payloads):
-        raise ExportError(f"{where}.payload = {ins.payload!r}: not in payloads")
-
-
 def _validate_instructions(instructions, move_kinds, *, tools=None, payloads=None):
     """Checks the instruction list against the rows: each row once, in order."""
     out = []
@@ -540,7 +519,7 @@ def _validate_instructions(instructions, move_kinds, *, tools=None, payloads=Non
             if ins.point is not None:
                 raise ExportError(f"{where}: a {ins.kind} has no point "
                                   f"(point = {ins.point!r})")
-            _check_still(dataclasses.replace(ins, wait=wait), where, tools, payloads)
+            check_still_instruction(dataclasses.replace(ins, wait=wait), where, tools, payloads)
         else:
             if tools is not None and ins.tool not in tools:
                 raise ExportError(f"{where}.tool = {ins.tool!r}: not in tools "
