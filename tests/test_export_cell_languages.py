@@ -265,3 +265,38 @@ def test_the_verified_joints_reach_every_exported_pose(cell):
         R, p = fk_B(cell, conv.to_controller(cell["data"].qs[row]))
         np.testing.assert_allclose(p, data.p_BTcp[row], atol=TOL)
         np.testing.assert_allclose(R, q_matrix(data.quat_BTcp[row]), atol=TOL)
+
+
+def test_rapid_confdata_is_the_verified_branch(tmp_path):
+    """The IRB 2400 weld cell: each robtarget's cfx is its verified IK branch's
+    (crobots_drake.robot.opw's table), cf1/cf4/cf6 the quadrants of axes 1, 4, 6,
+    and its pose the taught one (X_WB is the identity there)."""
+    from crobots_drake.workcell.scene import MakeScene
+    folder = WORKCELLS / "irb2400_weld"
+    scene = MakeScene(workcell=folder)
+    program = resolve_program(program=load_program(folder / "program.yaml"), scene=scene)
+    cycle = plan_cycle(scene=scene, program=program)
+    data = make_export_data(scene=scene, cycle=cycle, report=StandInReport())
+    (path,) = export(data=data, format="rapid", path=tmp_path / "weld.mod")
+    r = parse_rapid(path.read_text())
+    taught = yaml.safe_load((folder / "program.yaml").read_text())["points"]
+    cfx = {"front-up-noflip": 0, "front-up-flip": 1, "front-down-noflip": 2,
+           "front-down-flip": 3, "back-down-noflip": 4, "back-down-flip": 5,
+           "back-up-noflip": 6, "back-up-flip": 7}
+    segments = [s for s in cycle.segments if s.instruction.is_move]
+    moves = [s for ins in r["program"] for s in ins["statements"] if s[0] == "move"]
+    seen = 0
+    for seg, m in zip(segments, moves, strict=True):
+        if m[4] == "MoveAbsJ":
+            continue
+        t = r["robtargets"][m[1]]
+        q = seg.q_end
+        assert t["conf"] == [*(math.floor(q[i] / (math.pi / 2)) for i in (0, 3, 5)),
+                             cfx[scene.kinematics.branch_of(q)]]
+        point = taught[seg.instruction.target]
+        r_, p_, y_ = np.radians(point["rpy_deg"])
+        np.testing.assert_allclose(t["trans"] / 1000, point["xyz"], atol=TOL)
+        np.testing.assert_allclose(q_matrix(t["rot"]), Rz(y_) @ Ry(p_) @ Rx(r_), atol=TOL)
+        seen += 1
+    assert seen == 4
+    assert [m[4] for m in moves] == ["MoveAbsJ", "MoveJ", "MoveL", "MoveL", "MoveL", "MoveAbsJ"]
