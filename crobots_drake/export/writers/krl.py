@@ -221,10 +221,7 @@ def render_krl(data, *, name):
             [positive(column, 0.0) for column in data.joint_accels.T])
     equipped = data.oriented or uses_equipment(data)
     eq_lines, tool_ids, load_ids, taken = _equipment(data) if equipped else ([], {}, {}, [])
-    if data.oriented and data.kuka_status is None:
-        joint_poses = False
-    else:
-        joint_poses = True
+    joint_poses = not (data.oriented and data.kuka_status is None)
     groups, declarations, _ = robot_program(data, "krl", prefix="X", taken=taken,
                                             joint_poses=joint_poses)
     units = "E6AXIS A1..A6 in deg (revolute) and mm (prismatic, linear axis); WAIT SEC in s"
@@ -253,6 +250,10 @@ def render_krl(data, *, name):
         header.append("poses: E6POS of the active tool's TCP in $BASE = the robot base "
                       "($BASE set to the null frame: $WORLD = $ROBROOT assumed); S from the "
                       "verified IK branch, T bit i = axis i+1 negative")
+        if not joint_poses:
+            header.append("poses: this robot has no KUKA Status codes: joint moves are PTP "
+                          "E6AXIS; a LIN's E6POS carries S 2 (a LIN keeps the configuration "
+                          "it starts in)")
         header.append(f"wait_input: a bounded WAIT FOR on $TIMER[{TIMER}] (ms, rounded)")
         header.append("loads: $LOAD is the whole load on the flange (tool plus payload)")
     comment_lines = [f"; {line}" for line in header]

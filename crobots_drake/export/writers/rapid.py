@@ -101,7 +101,11 @@ def loaddata_text(payload):
 def robtarget_text(data, row):
     """``[[x,y,z],[q1..q4],[cf1,cf4,cf6,cfx],[9E9 x6]]`` of row ``row`` (mm)."""
     R, p = tcp_pose(data, row)
-    cf = [int(c) for c in data.confdata[row]]
+    if data.confdata is not None:
+        cf = [int(c) for c in data.confdata[row]]
+    else:
+        q = fill_axes(data.qs[row])
+        cf = [int(np.floor(q[i] / (0.5 * np.pi) + 1e-12)) for i in (0, 3, 5)] + [0]
     return f"[[{_nums(p * 1000.0)}],[{_nums(quat_of(R))}],[{','.join(map(str, cf))}],{EAX}]"
 
 
@@ -132,10 +136,11 @@ def render_rapid(data, *, module_name):
                                   f"ExportData.payloads does not give")
             load_ids[name] = make_identifier(name, language="rapid", prefix="l_", taken=taken)
             taken.append(load_ids[name])
+    # Without the branch's confdata (a robot other than a six-axis arm with a
+    # spherical wrist), joint moves stay jointtargets and a MoveL's robtarget
+    # gets the axis quadrants with cfx 0 (MoveL keeps the configuration it
+    # starts in).
     joint_poses = data.confdata is not None
-    if data.oriented and data.confdata is None:
-        raise ExportError("confdata: rapid robtargets need the IK branch's confdata "
-                          "(ExportData.confdata)")
     groups, declarations, taken = robot_program(
         data, "rapid", prefix="jt_", pose_prefix="p_", taken=taken, joint_poses=joint_poses)
     speed_names, speed_decls = {}, []
@@ -166,7 +171,10 @@ def render_rapid(data, *, module_name):
                   f"least {MIN_TCP_SPEED} mm/s); zones: fine at every target")
     if data.oriented:
         header.append("poses: robtargets are the active tool's TCP in wobj0 = the robot's "
-                      "base frame; confdata [cf1,cf4,cf6,cfx] from the verified IK branch")
+                      "base frame; confdata [cf1,cf4,cf6,cfx] " + (
+                          "from the verified IK branch" if joint_poses else
+                          "= the quadrants of axes 1, 4, 6 and cfx 0 (this robot has no "
+                          "ABB configuration codes: joint moves are MoveAbsJ)"))
     if equipped:
         light = [n for n in tool_ids if data.tools[n].mass < MIN_TOOL_MASS]
         header.append("tools: tooldata tframe on tool0 (the flange)" + (
