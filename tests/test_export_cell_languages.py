@@ -300,3 +300,45 @@ def test_rapid_confdata_is_the_verified_branch(tmp_path):
         seen += 1
     assert seen == 4
     assert [m[4] for m in moves] == ["MoveAbsJ", "MoveJ", "MoveL", "MoveL", "MoveL", "MoveAbsJ"]
+
+
+def test_a_scara_without_branch_codes(tmp_path):
+    """The 4-axis SCARA cell has no ABB/KUKA configuration codes: its joint moves
+    stay jointtargets / E6AXIS, and each MoveL robtarget / LIN E6POS is the pose
+    Drake's plant gives at the verified joints (in the base frame)."""
+    from crobots_drake.workcell.scene import MakeScene
+    folder = WORKCELLS / "scara4_assembly"
+    scene = MakeScene(workcell=folder)
+    program = resolve_program(program=load_program(folder / "program.yaml"), scene=scene)
+    cycle = plan_cycle(scene=scene, program=program)
+    data = make_export_data(scene=scene, cycle=cycle, report=StandInReport())
+    assert data.confdata is None and data.kuka_status is None
+    (mod,) = export(data=data, format="rapid", path=tmp_path / "s.mod")
+    dat, src = export(data=data, format="krl", path=tmp_path / "s.src")
+    r = parse_rapid(mod.read_text())
+    k = parse_krl(dat.read_text(), src.read_text(), "s")
+    X = scene.X_WB
+    segments = [s for s in cycle.segments if s.instruction.is_move]
+    rm = [s for ins in r["program"] for s in ins["statements"] if s[0] == "move"]
+    km = [s for ins in k["program"] for s in ins["statements"] if s[0] == "move"]
+    lines = 0
+    for seg, a, b in zip(segments, rm, km, strict=True):
+        if seg.instruction.kind != "movel":
+            assert a[4] == "MoveAbsJ" and b[4] == "PTP" and b[1] in k["decls"]
+            continue
+        assert a[4] == "MoveL" and b[4] == "LIN"
+        R_W, p_W = drake_tcp_W(scene, seg.q_end)
+        R_B = X.rotation().matrix().T @ R_W
+        p_B = X.rotation().matrix().T @ (p_W - X.translation())
+        t = r["robtargets"][a[1]]
+        np.testing.assert_allclose(t["trans"] / 1000, p_B, atol=TOL)
+        np.testing.assert_allclose(q_matrix(t["rot"]), R_B, atol=TOL)
+        q = seg.q_end
+        assert t["conf"] == [math.floor(q[0] / (math.pi / 2)), math.floor(q[3] / (math.pi / 2)),
+                             0, 0]
+        pose = k["poses"][b[1]]
+        np.testing.assert_allclose([pose[c] / 1000 for c in "XYZ"], p_B, atol=TOL)
+        a_, b_, c_ = (pose[c] * DEG for c in "ABC")
+        np.testing.assert_allclose(Rz(a_) @ Ry(b_) @ Rx(c_), R_B, atol=TOL)
+        lines += 1
+    assert lines >= 2
