@@ -10,7 +10,6 @@ like toppra (not Drake's ``(dof, N)`` columns).
 """
 
 import dataclasses
-import datetime
 import math
 from dataclasses import dataclass
 
@@ -180,7 +179,10 @@ class ExportData:
     cell_name : str
         The work cell's name (every header).
     created : str
-        When the export was made (ISO 8601 UTC; every header); "" = now.
+        When the export was made (ISO 8601 UTC), the header's ``date:`` line;
+        :func:`~crobots_drake.export.make_export_data` sets it to the time it
+        runs. "" writes no date (so a hand-made export's bytes depend only on
+        its data).
     p_BTcp, quat_BTcp : np.ndarray or None, shapes (N, 3), (N, 4)
         Pose of the active tool's TCP at each target in the robot's base
         frame B (m; unit quaternion w, x, y, z): the controllers' Cartesian
@@ -450,8 +452,6 @@ def validate_export_data(data):
         fields["joint_acceleration_limits"] = acc
     fields["tools"] = validate_tools(data.tools)
     fields["payloads"] = validate_payloads(data.payloads)
-    fields["created"] = data.created or datetime.datetime.now(
-        datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     for name in ("tcp_speeds", "tcp_accels", "joint_speeds", "joint_accels"):
         if fields[name] is not None and np.any(fields[name] < 0):
             raise ExportError(f"{name}: peak speeds/accelerations must be >= 0")

@@ -30,7 +30,9 @@ Units: positions mm, quaternions (w, x, y, z) of norm 1, jointtargets deg
 mm, moments of inertia kg·m², times s. Robtargets are the active tool's
 TCP in ``wobj0`` (the robot's base frame); confdata is the target's IK
 branch (:func:`crobots_drake.robot.opw.abb_confdata`); external axes 9E9
-("not used"). A ``tool`` instruction has no statement (RAPID names the tool
+("not used"). A wait_input waits at most its timeout and then goes on
+(``\\TimeFlag`` instead of the ERR_WAIT_MAXTIME error), as the verified
+cycle does, which holds still for the whole timeout. A ``tool`` instruction has no statement (RAPID names the tool
 in each move): its comment heads the moves that follow with the new tool.
 tooldata: the tool's TCP frame (``tframe``) on the flange (tool0) and its
 load (``tload``: mass, centre of gravity, principal axes ``aom`` and
