@@ -111,7 +111,8 @@ def matrix_of_quat(quat):
 
 
 def quat_of(R):
-    """Unit quaternion (w, x, y, z) of a rotation matrix, with w >= 0 (Shepperd)."""
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd), the one of ±q
+    whose first nonzero component is positive (w > 0 but for half turns)."""
     R = np.asarray(R, float)
     t = np.trace(R)
     candidates = [t, R[0, 0], R[1, 1], R[2, 2]]
@@ -131,7 +132,9 @@ def quat_of(R):
         q[1 + m] = (R[m, i] + R[i, m]) / s
     q = np.array(q)
     q /= np.linalg.norm(q)
-    return -q if q[0] < 0 else q
+    # One of ±q: w > 0, or for a half turn (w = 0) the first nonzero component > 0.
+    lead = q[np.argmax(np.abs(q) > 1e-12)]
+    return -q if lead < 0 else q
 
 
 def zyx_deg_of(R):
