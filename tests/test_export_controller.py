@@ -450,3 +450,27 @@ def test_a_positioner_keeps_joint_targets_with_io(tmp_path):
     assert u["init"] == []
     assert [s for ins in u["program"] for s in ins["statements"]
             if s[0] not in ("move",)] == [("out", 7, True), ("wait_input", 2, False, 2.0)]
+
+
+def test_export_tool_and_payload_of_the_cell_specs():
+    """A ToolSpec / PayloadConfig by hand: rpy_deg (0, 0, 90) is the quaternion
+    (cos 45°, 0, 0, sin 45°); no p_com is the middle of the tool; the inertia list
+    [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] is the symmetric matrix."""
+    from crobots_drake.export.program_data import export_payload, export_tool
+    from crobots_drake.robot.spec import ToolSpec
+    from crobots_drake.workcell.equipment import PayloadConfig
+    tool = export_tool(ToolSpec(p_WristTcp=[0, 0, 0.2], rpy_deg=[0, 0, 90], mass=1.0))
+    np.testing.assert_allclose(tool.quat_FlangeTcp, [math.sqrt(0.5), 0, 0, math.sqrt(0.5)],
+                               atol=1e-15)
+    np.testing.assert_allclose(tool.p_com, [0, 0, 0.1], atol=1e-15)
+    np.testing.assert_array_equal(tool.inertia, np.zeros((3, 3)))
+    tool = export_tool(ToolSpec(p_WristTcp=[0, 0, 0.2], mass=1.0, p_com=[0.01, 0, 0.05],
+                                inertia=[0.004, 0.005, 0.006, 0.001, 0.0, -0.0005]))
+    np.testing.assert_allclose(tool.p_com, [0.01, 0, 0.05])
+    np.testing.assert_allclose(tool.inertia, [[0.004, 0.001, 0.0], [0.001, 0.005, -0.0005],
+                                              [0.0, -0.0005, 0.006]])
+    bare = export_tool(None)
+    assert bare.mass == 0.0 and list(bare.quat_FlangeTcp) == [1, 0, 0, 0]
+    load = export_payload(PayloadConfig(mass=2.5, p_com=[0, 0, 0.04]))
+    assert load.mass == 2.5 and not load.inertia.any()
+    np.testing.assert_allclose(load.p_com, [0, 0, 0.04])
