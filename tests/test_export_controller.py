@@ -474,3 +474,21 @@ def test_export_tool_and_payload_of_the_cell_specs():
     load = export_payload(PayloadConfig(mass=2.5, p_com=[0, 0, 0.04]))
     assert load.mass == 2.5 and not load.inertia.any()
     np.testing.assert_allclose(load.p_com, [0, 0, 0.04])
+
+
+@pytest.mark.parametrize("wrist, z_mass", [("spherical", 0.1), ("none", 0.0)])
+def test_the_specs_payload_is_part_of_the_own_tool(wrist, z_mass):
+    """RobotSpec.payload (2 kg) sits at the TCP (a robot with a wrist) or at the
+    wrist (without one): with the 1 kg tool's CoM at 50 mm, 3 kg at the mean."""
+    import types
+
+    from crobots_drake.export.program_data import _own_tool
+    from crobots_drake.robot.spec import ToolSpec
+    spec = types.SimpleNamespace(tool=ToolSpec(p_WristTcp=[0, 0, 0.1], mass=1.0),
+                                 payload=2.0, wrist=wrist)
+    tool = _own_tool(types.SimpleNamespace(spec=spec))
+    z = (1.0 * 0.05 + 2.0 * z_mass) / 3.0
+    assert tool.mass == 3.0
+    np.testing.assert_allclose(tool.p_com, [0, 0, z], atol=1e-15)
+    izz_free = 1.0 * (0.05 - z) ** 2 + 2.0 * (z_mass - z) ** 2
+    np.testing.assert_allclose(tool.inertia, np.diag([izz_free, izz_free, 0]), atol=1e-15)

@@ -26,12 +26,13 @@ pipeline's export stage (:func:`crobots_drake.pipeline.export_checked`) calls
 it and the writers, and never plans or checks again.
 """
 
+import dataclasses
 import datetime
 
 import numpy as np
 
 from crobots_drake.export.controller import (
-    ExportPayload, ExportSignal, ExportTool, quat_of)
+    ExportPayload, ExportSignal, ExportTool, combined_load, quat_of)
 from crobots_drake.export.data import (
     DEFAULT_TOOL, ExportData, ExportInstruction, SampledTrajectory)
 
@@ -72,6 +73,21 @@ def export_tool(spec):
         p_com=0.5 * p if spec.p_com is None else np.asarray(spec.p_com, float),
         inertia=(np.zeros((3, 3)) if spec.inertia is None
                  else inertia_matrix(spec.inertia, where="tool inertia")))
+
+
+def _own_tool(scene):
+    """The robot's own tool, with the spec's ``payload`` point mass (kg, which the
+    verified plant carries: at the TCP of a robot with a wrist, else at the
+    wrist) made part of its load."""
+    spec = scene.spec
+    tool = export_tool(spec.tool if spec is not None else None)
+    extra = float(getattr(spec, "payload", 0.0) or 0.0) if spec is not None else 0.0
+    if extra > 0.0:
+        # At the TCP on a robot with a wrist, else at the wrist (the mount frame).
+        at = None if getattr(spec, "wrist", "none") != "none" else (np.eye(3), np.zeros(3))
+        mass, com, inertia = combined_load(tool, ExportPayload(mass=extra), X_FlangeTcp=at)
+        tool = dataclasses.replace(tool, mass=mass, p_com=com, inertia=inertia)
+    return tool
 
 
 def export_payload(config):
@@ -211,7 +227,7 @@ def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
     equipped = oriented or any(ins.kind in ("tool", "payload") for ins in instructions)
     tools = payloads = None
     if equipped:
-        tools = {DEFAULT_TOOL: export_tool(scene.spec.tool if scene.spec else None)}
+        tools = {DEFAULT_TOOL: _own_tool(scene)}
         for ins in instructions:
             if ins.tool != DEFAULT_TOOL and ins.tool not in tools:
                 tools[ins.tool] = export_tool(scene.config.tools[ins.tool])
