@@ -129,7 +129,7 @@ FLANGE = ExportTool(p_FlangeTcp=np.zeros(3), quat_FlangeTcp=np.array([1.0, 0, 0,
 # (kind, point or None, extra): the program written below.
 PROGRAM = [
     ("home", "home", {}),
-    ("movej", "above", {"cartesian": True}),
+    ("movej", "above", {"cartesian": True, "speed": 0.64}),
     ("set_output", None, {"signal": ExportSignal("grip", 1, True, "doGrip")}),
     ("tool", None, {"tool": "gripper"}),
     ("movel", "pick", {"tcp_speed": 0.25}),
@@ -137,7 +137,7 @@ PROGRAM = [
     ("payload", None, {"payload": "part"}),
     ("wait", None, {"wait": 0.5}),
     ("movel", "above2", {"tcp_speed": 0.1}),
-    ("moveabsj", "ready", {}),
+    ("moveabsj", "ready", {"speed": 0.3}),
     ("payload", None, {"payload": None}),
     ("set_output", None, {"signal": ExportSignal("grip", 1, False, "doGrip")}),
     ("tool", None, {"tool": "default"}),
@@ -181,7 +181,7 @@ def six_axis():
         instructions.append(ExportInstruction(
             index=k, label=label.strip(), kind=kind, point=row, wait=extra.get("wait", 0.0),
             duration=0.1 * k, signal=extra.get("signal"), tool=tool, payload=payload,
-            tcp_speed=extra.get("tcp_speed")))
+            tcp_speed=extra.get("tcp_speed"), speed=extra.get("speed", 1.0)))
     n = len(rows)
     qs = np.array([r[2] for r in rows])
     rng = np.random.default_rng(8)
@@ -300,13 +300,12 @@ def test_krl_every_instruction_in_place(tmp_path, six_axis):
         if m[4] == "LIN":   # the programmed TCP speed, m/s
             assert m[6] == pytest.approx(data.instructions[data.instructions.index(next(
                 i for i in data.instructions if i.point == row))].tcp_speed, abs=1e-12)
-    # Joint moves: $VEL_AXIS / $ACC_AXIS by hand (floor of the % of the limits).
-    lim_v, lim_a = data.joint_velocity_limits, data.joint_acceleration_limits
+    # Joint moves: $VEL_AXIS = $ACC_AXIS = the speed override in %, every axis.
     for row in (1, 4):
-        assert moves[row][3] == {i + 1: max(1, math.floor(100 * data.joint_speeds[row][i]
-                                                           / lim_v[i])) for i in range(6)}
-        assert moves[row][5] == {i + 1: max(1, math.floor(100 * data.joint_accels[row][i]
-                                                           / lim_a[i])) for i in range(6)}
+        ins = next(i for i in data.instructions if i.point == row)
+        percent = max(1, math.floor(100 * ins.speed + 1e-9))
+        assert moves[row][3] == {i + 1: percent for i in range(6)}
+        assert moves[row][5] == {i + 1: percent for i in range(6)}
     outs = [s for ins in r["program"] for s in ins["statements"] if s[0] == "out"]
     assert outs == [("out", 1, True), ("out", 1, False)]
     waits = [s for ins in r["program"] for s in ins["statements"] if s[0] == "wait_input"]

@@ -22,6 +22,10 @@ from crobots_drake.export import export, read_krl_pair, vel_axis_percent
 @pytest.mark.parametrize("joint_types", ROBOT_JOINT_TYPES)
 def test_krl_round_trip(tmp_path, joint_types):
     data = make_data(joint_types=joint_types)
+    # Speed overrides 1.0, 0.9, 0.8, ... (0.7 and 0.3: not exact in binary).
+    speeds = [1.0, 0.7, 0.555, 0.3, 0.011]
+    data = dataclasses.replace(data, instructions=[
+        dataclasses.replace(ins, speed=v) for ins, v in zip(data.cycle(), speeds)])
     paths = export(data=data, format="krl", path=tmp_path / "demo.src")
     assert paths == [tmp_path / "demo.dat", tmp_path / "demo.src"]
     decls, moves = parse_krl(paths[0].read_text(), paths[1].read_text(), "demo")
@@ -34,10 +38,10 @@ def test_krl_round_trip(tmp_path, joint_types):
         q = np.array([axes["A1"], axes["A2"], axes["A3"]]) / js
         np.testing.assert_allclose(q, data.qs[i], atol=TOL, rtol=0)
         assert [axes[k] for k in E6AXIS_KEYS[3:]] == [0.0] * 9
-        if i > 0:  # hand value: floor(100 * peak speed / limit)
-            expected = [math.floor(100 * s / lim) for s, lim in
-                        zip(data.joint_speeds[i], limits)]
-            assert [vel[k] for k in (1, 2, 3)] == [max(1, e) for e in expected]
+        # hand values: every axis at the move's speed override in %, rounded down
+        expected = {0: 100, 1: 70, 2: None, 3: 30, 4: 1}[i]
+        if expected is not None:   # (row 2 is the movel: $VEL.CP, not $VEL_AXIS)
+            assert [vel[k] for k in (1, 2, 3)] == [expected] * 3
     assert sum(m[1] for m in moves) == 3  # via points of the movel, blended
     text = paths[1].read_text()
     unit = {"revolute": "deg", "prismatic": "mm"}
@@ -48,12 +52,14 @@ def test_krl_round_trip(tmp_path, joint_types):
 def test_krl_units_hand_values(tmp_path):
     """pi/2 rad -> 90 deg, 0.25 m -> 250 mm; $VEL_AXIS by hand."""
     data = hand_data()
+    data = dataclasses.replace(data, instructions=[
+        dataclasses.replace(data.cycle()[0], speed=0.5)])
     paths = export(data=data, format="krl", path=tmp_path / "a")
     decls, moves = parse_krl(paths[0].read_text(), paths[1].read_text(), "a")
     assert decls["XA"]["A1"] == pytest.approx(90.0, abs=1e-9)
     assert decls["XA"]["A2"] == pytest.approx(250.0, abs=1e-9)
-    # 1.0/2.0 rad/s -> 50 %, 0.1/0.5 m/s -> 20 %, 0.3/0.4 m/s -> 75 %.
-    assert moves[0][2] == {1: 50, 2: 20, 3: 75}
+    # speed 0.5 -> every axis 50 % of its limits
+    assert moves[0][2] == {1: 50, 2: 50, 3: 50}
 
 
 def test_vel_axis_percent_rounds_down_and_clamps():

@@ -61,6 +61,9 @@ class ExportInstruction:
         ``ExportData.payloads``, or None.
     tcp_speed : float or None
         A ``movel``'s programmed TCP speed (m/s), None if not given.
+    speed : float
+        The move's speed override: the fraction (0, 1] of every joint's
+        velocity and acceleration limits its verified timing used.
     """
 
     index: int
@@ -73,6 +76,7 @@ class ExportInstruction:
     tool: str = DEFAULT_TOOL
     payload: str | None = None
     tcp_speed: float | None = None
+    speed: float = 1.0
 
 
 @dataclass
@@ -515,6 +519,8 @@ def _validate_instructions(instructions, move_kinds, *, tools=None, payloads=Non
         duration = None if ins.duration is None else float(ins.duration)
         if duration is not None and not (math.isfinite(duration) and duration >= 0.0):
             raise ExportError(f"{where}.duration = {ins.duration!r}: expected >= 0 (s)")
+        if not (isinstance(ins.speed, (int, float)) and 0.0 < ins.speed <= 1.0):
+            raise ExportError(f"{where}.speed = {ins.speed!r}: expected a fraction in (0, 1]")
         if ins.kind in STILL_KINDS:
             if ins.point is not None:
                 raise ExportError(f"{where}: a {ins.kind} has no point "

@@ -203,7 +203,7 @@ def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
         instructions.append(ExportInstruction(
             index=ins.index, label=seg.label, kind=ins.kind, duration=seg.duration,
             signal=_signal(scene, ins), tool=ins.tool, payload=ins.payload,
-            tcp_speed=ins.tcp_speed,
+            tcp_speed=ins.tcp_speed, speed=ins.speed,
             **({"point": len(names)} if move else {"wait": ins.wait})))
         if not move:
             continue

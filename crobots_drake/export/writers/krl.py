@@ -48,8 +48,8 @@ and the .src::
 
 Units: E6POS/FRAME X, Y, Z in mm and A, B, C in deg as ZYX Euler angles
 (R = Rz(A)·Ry(B)·Rx(C)); E6AXIS in deg (revolute) and mm (prismatic);
-$VEL.CP in m/s; $VEL_AXIS/$ACC_AXIS in % of the joint's limits (rounded
-down: never faster than verified); LOAD mass kg, centre of mass mm with
+$VEL.CP in m/s; $VEL_AXIS/$ACC_AXIS the move's speed override in % of
+every joint's velocity and acceleration limits (rounded down); LOAD mass kg, centre of mass mm with
 its principal axes (A, B, C), principal moments J in kg·m²; times s; the
 wait_input timeout in integer ms of $TIMER (rounded to the nearest ms).
 KRL's WAIT FOR has no timeout of its own: the bounded form above waits
@@ -73,6 +73,7 @@ system integrators* (``PTP``, ``LIN``, ``WAIT SEC``, ``WAIT FOR``,
 
 import contextlib
 import hashlib
+import math
 import os
 import re
 import shutil
@@ -87,7 +88,7 @@ from crobots_drake.export.data import DEFAULT_TOOL, Units
 from crobots_drake.export.identifiers import LANGUAGES, make_identifier
 from crobots_drake.export.writers.base import Writer, stage
 from crobots_drake.export.writers.common import (
-    NUM_CONTROLLER_AXES, axis_map_lines, declaration_lines, fill_axes, header_lines, positive,
+    NUM_CONTROLLER_AXES, axis_map_lines, declaration_lines, fill_axes, header_lines,
     program_lines, require, robot_num, robot_program, text_of)
 from crobots_drake.export.writers.equipment import (
     loads_in_use, require_tools, tcp_pose, tools_in_use, turn_bits, uses_equipment)
@@ -153,6 +154,19 @@ def vel_axis_percent(joint_speeds, joint_velocity_limits):
     return np.clip(np.floor(ratio + 1e-9), MIN_VEL_PERCENT, 100).astype(int)
 
 
+def speed_percent(speed, dof):
+    """KRL ``$VEL_AXIS``/``$ACC_AXIS`` (INT 1..100) of a joint move's speed override.
+
+    The verified timing scales every joint's velocity and acceleration limit
+    by the instruction's ``speed`` (:func:`crobots_drake.planning.timing.
+    time_parameterize`); a synchronised PTP with each axis at that
+    percentage of its limits runs the same joint-space line under the same
+    limits. Rounded down (never above the verified limits), at least 1 %.
+    """
+    p = int(np.clip(math.floor(100.0 * float(speed) + 1e-9), MIN_VEL_PERCENT, 100))
+    return [p] * int(dof)
+
+
 def _sha256(text):
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
@@ -208,17 +222,7 @@ def _equipment(data):
 def render_krl(data, *, name):
     """A KUKA KRL program: ``(dat_text, src_text)`` (forms: the module docstring)."""
     scales = NATIVE_UNITS.joint_scales(data.joint_types)
-    joint_speeds = require(data, "joint_speeds", "krl")
     limits = data.joint_velocity_limits
-    acc_limits = data.joint_acceleration_limits
-    # A zero speed (axis or move not moving, e.g. the first move to the start
-    # point) gets the axis's smallest speed in the program instead.
-    moving_speeds = np.column_stack(
-        [positive(column, 0.0) for column in joint_speeds.T])
-    moving_accels = None
-    if acc_limits is not None and data.joint_accels is not None:
-        moving_accels = np.column_stack(
-            [positive(column, 0.0) for column in data.joint_accels.T])
     equipped = data.oriented or uses_equipment(data)
     eq_lines, tool_ids, load_ids, taken = _equipment(data) if equipped else ([], {}, {}, [])
     joint_poses = not (data.oriented and data.kuka_status is None)
@@ -235,15 +239,13 @@ def render_krl(data, *, name):
         limit_text = ", ".join(
             f"A{i + 1} {robot_num(v * s)} {'mm/s' if k == 'prismatic' else 'deg/s'}"
             for i, (v, s, k) in enumerate(zip(limits, scales, data.joint_types)))
-        header.append(f"speeds: $VEL_AXIS[i] = peak joint speed of the timed move as % "
-                      f"of the joint limit ({limit_text}), rounded down, at least 1 % "
-                      f"(a zero speed is replaced by the axis's smallest in the program)")
+        header.append(f"speeds: $VEL_AXIS[i] = $ACC_AXIS[i] = the move's verified speed "
+                      f"override as % of every joint's limits ({limit_text}; the verified "
+                      f"timing scales the velocity and acceleration limits alike), rounded "
+                      f"down, at least 1 %")
     else:
         header.append("speeds: no joint velocity limits given, $VEL_AXIS NOT set: "
                       "the controller's current values apply")
-    if moving_accels is not None:
-        header.append("accelerations: $ACC_AXIS[i] = peak joint acceleration of the timed "
-                      "move as % of the joint's acceleration limit, rounded down, at least 1 %")
     if equipped:
         header.append("LIN: $VEL.CP = the programmed TCP speed, else the peak TCP speed of "
                       "the timed move (m/s)")
@@ -280,10 +282,8 @@ def render_krl(data, *, name):
             return [f"$VEL.CP={robot_num(max(v, 1e-4))}"]
         out = []
         if limits is not None:
-            percent = vel_axis_percent(moving_speeds[row], limits)
+            percent = speed_percent(g.instruction.speed, data.dof)
             out += [f"$VEL_AXIS[{k + 1}]={p}" for k, p in enumerate(percent)]
-        if moving_accels is not None:
-            percent = acc_axis_percent(moving_accels[row], acc_limits)
             out += [f"$ACC_AXIS[{k + 1}]={p}" for k, p in enumerate(percent)]
         return out
 
