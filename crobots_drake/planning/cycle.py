@@ -23,7 +23,9 @@ Point-to-point moves stop at each taught point, as the thesis's did. Every
 move is timed by :func:`crobots_drake.planning.timing.time_parameterize`
 with the joint velocity, acceleration and torque limits (through Drake's
 inverse dynamics of the scene's plant, payload included), scaled by the
-instruction's speed override. A move to where the robot already is takes no
+instruction's speed override, and a ``movel``'s ``tcp_speed_mm_s`` as a
+limit on the TCP's linear speed (:func:`tcp_limit`,
+:mod:`crobots_drake.planning.tcp_speed`). A move to where the robot already is takes no
 time.
 """
 
@@ -36,7 +38,7 @@ import numpy as np
 from crobots_drake.errors import CrobotsError, LimitError, PathInfeasibleError, TimingError
 from crobots_drake.orientation import rotation_angle, slerp
 from crobots_drake.program import tcp_rotation_W
-from crobots_drake.planning.timing import check_limits, time_parameterize
+from crobots_drake.planning.timing import TcpSpeedLimit, check_limits, time_parameterize
 
 MOVEL_STEP = 0.005  # m between IK waypoints of a straight TCP line
 MOVEL_ANGLE_STEP = math.radians(0.5)  # rad between them, of the line's orientation
@@ -279,6 +281,13 @@ def _singularity_on_line(*, kin, s, qs, solve):
     return name, s_hit
 
 
+def tcp_limit(scene, instruction):
+    """The TcpSpeedLimit (m/s, ``scene.p_WTcp``) of a movel with a TCP speed, else None."""
+    if instruction.kind != "movel" or instruction.tcp_speed is None:
+        return None
+    return TcpSpeedLimit(instruction.tcp_speed, scene.p_WTcp)
+
+
 def plan_cycle(*, scene, program):
     """Times every instruction of a resolved program into one Cycle.
 
@@ -323,7 +332,8 @@ def plan_cycle(*, scene, program):
         ends = "not-a-knot" if ins.kind == "movel" and oriented else "natural"
         try:
             path = time_parameterize(qs=qs, v_max=v, a_max=a, tau_max=tau, plant=plant,
-                                     speed=ins.speed, spline_ends=ends)
+                                     speed=ins.speed, spline_ends=ends,
+                                     tcp=tcp_limit(scene, ins))
         except LimitError as e:
             raise LimitError(f"{ins.where}: instruction {ins.label}: {e}", joint=e.joint,
                              fraction=e.fraction) from None
@@ -340,7 +350,10 @@ def cycle_limits(*, scene, cycle, n=2001):
     """Peak |q̇|, |q̈|, |τ| per instruction as fractions of the limits.
 
     Returns a list (one per segment) of dicts with "v", "a", "tau" arrays
-    (dof,) or None for segments where the robot holds still.
+    (dof,), and for a movel "tcp_speed" (its peak TCP speed, m/s) and
+    "tcp_limit" (m/s, None without ``tcp_speed_mm_s``) (see
+    :func:`~crobots_drake.planning.timing.check_limits`); None for segments
+    where the robot holds still.
     """
     robot = scene.robot
     out = []
@@ -348,10 +361,14 @@ def cycle_limits(*, scene, cycle, n=2001):
         if seg.path is None:
             out.append(None)
             continue
+        tcp = None
+        if seg.instruction.kind == "movel":
+            tcp = tcp_limit(scene, seg.instruction) or scene.p_WTcp
         out.append(check_limits(seg.path, v_max=robot.velocity_limits,
                                 a_max=robot.acceleration_limits,
-                                tau_max=robot.effort_limits, plant=scene.plant, n=n))
+                                tau_max=robot.effort_limits, plant=scene.plant, n=n,
+                                tcp=tcp))
     return out
 
 
-__all__ = ["Cycle", "Segment", "plan_cycle", "cycle_limits", "CrobotsError"]
+__all__ = ["Cycle", "Segment", "plan_cycle", "cycle_limits", "tcp_limit", "CrobotsError"]

@@ -63,14 +63,18 @@ def limit_vector(name, value, dof, unit, plant):
 
 
 def sample_scales(*, qds, qdds, v_lim, a_lim, tau_lim=None, tau_dyn=None, tau_c=None,
-                   margin=0.0, plant=None):
+                   margin=0.0, plant=None, tcp_speed=None, tcp_lim=None):
     """Per sample, the smallest k such that q(t/k) is within (1-margin)·limit there.
 
     Velocity scales by 1/k, acceleration by 1/k², torque as τ_dyn/k² + C
     (with C = −τ_g). Arrays are (n, dof); returns shape (n,) (values may be < 1).
+    ``tcp_speed`` (n,) m/s and ``tcp_lim`` (m/s): the TCP's linear speed and
+    its limit (:mod:`~crobots_drake.planning.tcp_speed`), a velocity (1/k).
     """
     f = 1.0 - margin
     k = np.max(np.abs(qds) / (f * v_lim), axis=1)
+    if tcp_lim is not None:
+        k = np.maximum(k, np.asarray(tcp_speed, float) / (f * tcp_lim))
     k = np.maximum(k, np.sqrt(np.max(np.abs(qdds) / (f * a_lim), axis=1)))
     if tau_lim is not None:
         lim = np.broadcast_to(tau_lim, tau_c.shape)

@@ -29,8 +29,12 @@ How it works
    overshoots a limit between grid points by more than 0.5 % (a jagged path),
    the offending segments are split and toppra is run again (at most four
    times).
-3. **TOPP-RA** (seidel solver) with toppra's ``JointVelocityConstraint`` and
-   one custom second-order constraint that stacks joint acceleration and joint
+3. **TOPP-RA** (seidel solver) with toppra's ``JointVelocityConstraint``,
+   for a move with a TCP speed limit (a ``movel``'s ``tcp_speed_mm_s``) the
+   first-order :class:`~crobots_drake.planning.tcp_speed.TcpSpeedConstraint`
+   ``|J(q) p'(s)| ṡ <= v_tcp`` (``x = ṡ² <= (v_tcp / |J p'|)²`` at each grid
+   point, ``J p'`` by central differences of the TCP position function through
+   the kinematics), and one custom second-order constraint that stacks joint acceleration and joint
    torque, discretised with toppra's *interpolation* scheme (the constraint is
    enforced at both ends of each segment with the segment's path
    acceleration). Torque comes from Drake's rigid-body dynamics along the
@@ -56,7 +60,9 @@ How it works
    ``k >= 1`` that brings every sample within ``(1 - margin)`` of its limit.
    The slow-down ``q_k(t) = q(t / k)`` is exact for every quantity: velocity
    scales by ``1/k``, acceleration by ``1/k²`` and torque as
-   ``τ_k = (τ + τ_g) / k² − τ_g``, so the needed ``k`` is solved for in closed
+   ``τ_k = (τ + τ_g) / k² − τ_g``; the TCP speed, a velocity, by ``1/k``
+   like the joint speeds (its samples from the same finite differences), so
+   the needed ``k`` is solved for in closed
    form per sample (no bisection). The slowed trajectory is then verified on
    ``n_verify`` samples uniform in time, with torques from Drake's
    ``CalcInverseDynamics`` directly; should any sample exceed a limit, ``k``
@@ -65,7 +71,9 @@ How it works
    uniform slow-down does, so no such margin is applied before toppra. On
    curved paths ``k`` is typically 1.001-1.005, i.e. the result stays within
    a fraction of a percent of toppra's time-optimal solution; on a straight
-   line it is ``1 / (1 - margin)``.
+   line it is ``1 / (1 - margin)``. Where the TCP limit binds, the TCP
+   therefore cruises at ``v_tcp (1 - margin) / k``: within 0.1 % of the limit
+   on a straight line, never above it.
 
 Array layout: waypoints and samples are toppra-style ``(N, dof)`` arrays (one
 row per waypoint or time); Drake's ``PiecewisePolynomial`` uses ``(dof, N)``
@@ -87,6 +95,12 @@ import toppra.constraint
 from crobots_drake.errors import TimingError
 from crobots_drake.planning.dynamics import AccelTorqueConstraint, DynamicsTable, PlantDynamics
 from crobots_drake.planning.limits import gravity_limit, limit_vector, sample_scales
+from crobots_drake.planning.tcp_speed import (
+    TcpSpeedConstraint,
+    TcpSpeedLimit,
+    path_length,
+    tcp_speed,
+)
 from crobots_drake.planning.path import (
     centripetal_parameter,
     make_grid,
@@ -95,7 +109,7 @@ from crobots_drake.planning.path import (
 )
 from crobots_drake.planning.timed_path import TimedPath
 
-__all__ = ["time_parameterize", "check_limits"]
+__all__ = ["time_parameterize", "check_limits", "TcpSpeedLimit"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -125,7 +139,7 @@ def _segment_samples(timed, n_sub):
 
 def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_context=None,
                       speed=1.0, margin=1e-3, min_segments=100, n_sub=16, n_verify=1001,
-                      spline_ends="natural"):
+                      spline_ends="natural", tcp=None):
     """Time-optimally parameterise one rest-to-rest joint move.
 
     See the module docstring for the method. The result satisfies every limit
@@ -171,6 +185,9 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
         docstring): ``"not-a-knot"`` for waypoints sampled densely from a
         smooth curve (a straight TCP line with orientation) that the path
         must follow to its ends. Two waypoints give the same line either way.
+    tcp : TcpSpeedLimit, optional
+        A limit on the TCP's linear speed (m/s) with the TCP position function
+        (``scene.p_WTcp``); None: joint limits only. Not scaled by ``speed``.
 
     Returns
     -------
@@ -213,6 +230,8 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
         raise TimingError("min_segments and n_sub must be >= 1 and n_verify >= 2")
     if spline_ends not in ("natural", "not-a-knot"):
         raise TimingError(f"spline_ends = {spline_ends!r} must be 'natural' or 'not-a-knot'")
+    if tcp is not None and not isinstance(tcp, TcpSpeedLimit):
+        raise TimingError(f"tcp must be a TcpSpeedLimit or None, got {type(tcp).__name__}")
 
     v_lim = speed * v_max
     a_lim = speed * a_max
@@ -222,6 +241,11 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
     # size (its solver has absolute tolerances and bounds).
     variation = np.sum(np.abs(np.diff(qs, axis=0)), axis=0)
     s_total = max(rest_to_rest_time(d, v, a) for d, v, a in zip(variation, v_lim, a_lim))
+    tcp_con = tcp_lim = None
+    if tcp is not None:
+        # The TCP's polyline at its limit is a lower bound too.
+        s_total = max(s_total, path_length(tcp.p_of_q, qs) / tcp.v_max)
+        tcp_con, tcp_lim = TcpSpeedConstraint(tcp, dof), tcp.v_max
     ss_knots = centripetal_parameter(qs) * s_total
     path = toppra.SplineInterpolator(ss_knots, qs, bc_type=spline_ends)
     grid = make_grid(ss_knots, int(min_segments))
@@ -240,7 +264,7 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
     refine_tol = _REFINE_TOL
     for round_ in range(_MAX_REFINE + 1):
         sds = _run_toppra(path=path, grid=grid, v_lim=v_lim, a_lim=a_lim, tau_max=tau_max,
-                          table=table)
+                          table=table, tcp_con=tcp_con)
         # Dense one-sided check of every segment -> exact per-sample slow-down.
         timed = TimedPath(path=path, ss=grid, sds=sds)
         seg, S, SD, U = _segment_samples(timed, int(n_sub))
@@ -253,6 +277,8 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
             A, B, C = table.evaluate(seg, S)
             kw = dict(tau_lim=tau_max, tau_dyn=A * U[:, None] + B * (SD**2)[:, None],
                       tau_c=C)
+        if tcp_con is not None:
+            kw.update(tcp_speed=tcp_con.path_rate(path, S) * SD, tcp_lim=tcp_lim)
         k_samples = sample_scales(qds=qds, qdds=qdds, v_lim=v_lim, a_lim=a_lim,
                                    margin=margin, plant=plant, **kw)
         k = max(1.0, float(np.max(k_samples)))
@@ -283,6 +309,8 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
         if dynamics is not None:
             tau_dyn, tau_c = dynamics.split_torque(qs_v, qds_v, qdds_v)
             kw = dict(tau_lim=tau_max, tau_dyn=tau_dyn, tau_c=tau_c)
+        if tcp_con is not None:
+            kw.update(tcp_speed=tcp_speed(tcp.p_of_q, qs_v, qds_v), tcp_lim=tcp_lim)
         k_more = float(np.max(sample_scales(qds=qds_v, qdds=qdds_v, v_lim=v_lim,
                                              a_lim=a_lim, margin=0.0, plant=plant, **kw)))
         if k_more <= 1.0:
@@ -292,12 +320,14 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
     raise TimingError("could not satisfy the limits after repeated slow-downs")
 
 
-def _run_toppra(*, path, grid, v_lim, a_lim, tau_max, table):
+def _run_toppra(*, path, grid, v_lim, a_lim, tau_max, table, tcp_con=None):
     """TOPP-RA on ``grid``; returns ṡ at the grid points, (K+1,), zero at the ends."""
     constraints = [
         toppra.constraint.JointVelocityConstraint(v_lim),
         AccelTorqueConstraint(a_max=a_lim, tau_max=tau_max, table=table),
     ]
+    if tcp_con is not None:
+        constraints.append(tcp_con)
     algo = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid,
                                    solver_wrapper="seidel")
     try:
@@ -327,7 +357,7 @@ def _check_plant(plant, dof):
 
 
 def check_limits(path, *, v_max, a_max, tau_max=None, plant=None, plant_context=None,
-                 n=2001):
+                 n=2001, tcp=None):
     """Peak joint velocity, acceleration and torque of a timed path, as fractions.
 
     Parameters
@@ -344,13 +374,18 @@ def check_limits(path, *, v_max, a_max, tau_max=None, plant=None, plant_context=
         Context whose parameters to use (copied, never modified).
     n : int
         Number of samples, uniform in time over [0, duration].
+    tcp : TcpSpeedLimit or callable, optional
+        The TCP speed limit (m/s) and position function, or only the position
+        function (``q (n, dof) -> (n, 3)`` m): the peak TCP speed is measured.
 
     Returns
     -------
     dict
         ``"v"``, ``"a"``: numpy arrays shape (dof,), peak ``|q̇| / v_max`` and
         ``|q̈| / a_max``; ``"tau"``: shape (dof,) peak ``|τ| / tau_max`` or None;
-        ``"ok"``: True when every fraction is <= 1.
+        ``"tcp_speed"``: peak TCP linear speed (m/s) or None without ``tcp``;
+        ``"tcp_limit"``: its limit (m/s) or None;
+        ``"ok"``: True when every fraction is <= 1 and the TCP speed within its limit.
     """
     dof = path.dof
     v_max = limit_vector("v_max", v_max, dof, "rad/s or m/s", plant)
@@ -370,6 +405,13 @@ def check_limits(path, *, v_max, a_max, tau_max=None, plant=None, plant_context=
         dyn = PlantDynamics(plant=plant, plant_context=plant_context)
         tau_dyn, tau_c = dyn.split_torque(qs, qds, qdds)
         out["tau"] = np.max(np.abs(tau_dyn + tau_c), axis=0) / tau_max
+    out["tcp_speed"] = out["tcp_limit"] = None
+    if tcp is not None:
+        p_of_q = tcp.p_of_q if isinstance(tcp, TcpSpeedLimit) else tcp
+        out["tcp_speed"] = float(np.max(tcp_speed(p_of_q, qs, qds)))
+        if isinstance(tcp, TcpSpeedLimit):
+            out["tcp_limit"] = tcp.v_max
     out["ok"] = bool(all(np.all(out[key] <= 1.0) for key in ("v", "a", "tau")
-                         if out[key] is not None))
+                         if out[key] is not None)
+                     and (out["tcp_limit"] is None or out["tcp_speed"] <= out["tcp_limit"]))
     return out
