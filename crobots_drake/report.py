@@ -3,8 +3,12 @@
 :class:`CheckReport` is what :func:`crobots_drake.check` returns and what
 ``crobots check --json`` prints. Its JSON has at least ``ok``,
 ``cycle_time`` (s), ``min_clearance`` (m) and ``collisions`` (a list of
-objects with ``time`` (s), ``instruction`` and ``bodies``). The JUnit XML has
-one test case per instruction, in the form GitLab, Jenkins and GitHub read.
+objects with ``time`` (s), ``instruction`` and ``bodies``), ``outputs`` and
+``inputs`` (the cycle's set_output and wait_input instructions at their times,
+:class:`SignalEvent`), and per ``movel`` instruction its peak TCP speed and
+limit (``peak_tcp_speed_m_s``, ``tcp_speed_limit_m_s``, m/s). The JUnit XML
+has one test case per instruction, in the form GitLab, Jenkins and GitHub
+read, and the I/O as ``properties`` of each test suite.
 """
 
 import dataclasses
@@ -74,6 +78,8 @@ class InstructionReport:
     peak_acceleration: list | None = None  # |q̈| / limit per joint
     peak_torque: list | None = None        # |τ| / limit per joint
     error: str | None = None               # unreachable, singular, limit
+    peak_tcp_speed: float | None = None    # m/s, a movel's peak TCP linear speed
+    tcp_speed_limit: float | None = None   # m/s, its tcp_speed_mm_s (None: joint limits only)
 
     @property
     def duration(self):
@@ -84,6 +90,44 @@ class InstructionReport:
         """No contact, no error, and every clearance measured >= the tolerance."""
         return (self.collision is None and self.error is None
                 and self.min_clearance >= self.clearance_tolerance)
+
+
+@dataclasses.dataclass
+class SignalEvent:
+    """A ``set_output`` or ``wait_input`` of the cycle, at its time.
+
+    ``time`` is when the output is set, or when the wait for the input
+    starts: the sum of the durations of the instructions before it (s from
+    the start of the cycle). ``number`` and ``controller_name`` are the
+    signal's declaration in the cell (``outputs:`` / ``inputs:``; a controller
+    name left "" there is the cell's name of the signal).
+    """
+    kind: str            # "set_output" or "wait_input"
+    index: int           # the instruction's position in the program (0-based)
+    instruction: str     # its label
+    name: str            # the signal's name in the cell
+    value: bool          # set to / waited for
+    number: int          # the controller's signal number
+    controller_name: str  # the controller's name of the signal (RAPID's doGripper)
+    time: float          # s
+    timeout: float | None = None   # s, a wait_input's (the cycle waits that long at most)
+
+    def to_dict(self):
+        d = {"instruction": self.instruction, "index": self.index, "name": self.name,
+             "value": self.value, "number": self.number, "controller_name": self.controller_name,
+             "time": self.time}
+        if self.kind == "wait_input":
+            d["timeout"] = self.timeout
+        return d
+
+    def text(self):
+        """One line: ``set_output gripper (number 3) = 1 at t=1.250 s``."""
+        alias = f", {self.controller_name}" if self.controller_name != self.name else ""
+        text = (f"{self.kind} {self.name} (number {self.number}{alias}) = {int(self.value)} "
+                f"at t={self.time:.3f} s")
+        if self.kind == "wait_input":
+            text += f", timeout {self.timeout:g} s"
+        return text
 
 
 @dataclasses.dataclass
@@ -102,6 +146,17 @@ class CheckReport:
     errors: list                      # messages: unreachable, singular, limits
     num_queries: int = 0
     timings: dict = dataclasses.field(default_factory=dict)  # stage -> s
+    signals: list = dataclasses.field(default_factory=list)  # of SignalEvent, in cycle order
+
+    @property
+    def outputs(self):
+        """The set_output events (SignalEvent), in cycle order."""
+        return [e for e in self.signals if e.kind == "set_output"]
+
+    @property
+    def inputs(self):
+        """The wait_input events (SignalEvent), in cycle order."""
+        return [e for e in self.signals if e.kind == "wait_input"]
 
     @property
     def ok(self):
@@ -145,8 +200,12 @@ class CheckReport:
                  "peak_velocity": i.peak_velocity,
                  "peak_acceleration": i.peak_acceleration,
                  "peak_torque": i.peak_torque,
+                 **({"peak_tcp_speed_m_s": i.peak_tcp_speed,
+                     "tcp_speed_limit_m_s": i.tcp_speed_limit} if i.kind == "movel" else {}),
                  "error": i.error}
                 for i in self.instructions],
+            "outputs": [e.to_dict() for e in self.outputs],
+            "inputs": [e.to_dict() for e in self.inputs],
             "num_queries": self.num_queries,
             "timings": self.timings,
         }
@@ -171,6 +230,26 @@ class CheckReport:
             text += (f"; a clearance below the tolerance "
                      f"({self.clearance_tolerance * 1000:g} mm)")
         return text
+
+    def detail_lines(self):
+        """Text lines after the instruction table: each movel's peak TCP speed
+        (and its limit) and each output and input at its time."""
+        lines = []
+        for i in self.instructions:
+            if i.peak_tcp_speed is not None:
+                lines.append(f"{i.label}: {tcp_speed_text(i)}")
+        lines += [f"{e.index}: {e.text()}" for e in self.signals]
+        return lines
+
+
+def tcp_speed_text(inst):
+    """``peak TCP speed 249.8 mm/s (limit 250 mm/s)`` of a movel's report."""
+    text = f"peak TCP speed {inst.peak_tcp_speed * 1000:.1f} mm/s"
+    if inst.tcp_speed_limit is not None:
+        text += f" (limit {inst.tcp_speed_limit * 1000:g} mm/s)"
+    else:
+        text += " (joint limits only)"
+    return text
 
 
 # XML 1.0 forbids most control characters even escaped; a name or message
@@ -201,9 +280,10 @@ def junit_tree(reports, *, suite_name="crobots"):
     The layout validates against the Jenkins xUnit plugin's ``junit-10.xsd``
     and reads in GitLab, GitHub and junitparser: ``testsuites`` > one
     ``testsuite`` per report (``tests``, ``failures``, ``errors``, ``time``
-    in s with 3 decimals) > one ``testcase`` per instruction, named by its
-    label, with a ``failure`` (collision or error) or its clearance in
-    ``system-out``.
+    in s with 3 decimals) > ``properties`` (each set_output and wait_input:
+    name its label, value :meth:`SignalEvent.text`), then one ``testcase``
+    per instruction, named by its label, with a ``failure`` (collision or
+    error) or its clearance (and a movel's peak TCP speed) in ``system-out``.
     """
     root = ET.Element("testsuites", name=_xml_text(suite_name))
     total = failures = 0
@@ -213,6 +293,11 @@ def junit_tree(reports, *, suite_name="crobots"):
             f"{report.workcell}/{report.program} ({report.motion})"))
         classname = _xml_text(f"{report.workcell}.{report.program}.{report.motion}")
         n_fail = 0
+        if report.signals:
+            props = ET.SubElement(suite, "properties")
+            for e in report.signals:
+                ET.SubElement(props, "property", name=_xml_text(e.instruction),
+                              value=_xml_text(e.text()))
         cases = list(report.instructions)
         for inst in cases:
             case = ET.SubElement(suite, "testcase", classname=classname,
@@ -239,7 +324,10 @@ def junit_tree(reports, *, suite_name="crobots"):
                              else f"{inst.min_clearance * 1000:.2f} mm at t="
                                   f"{inst.min_clearance_time:.3f} s "
                                   f"({' vs '.join(inst.min_clearance_bodies)})")
-                out.text = _xml_text(f"min clearance {clearance}")
+                text = f"min clearance {clearance}"
+                if inst.peak_tcp_speed is not None:
+                    text += f"; {tcp_speed_text(inst)}"
+                out.text = _xml_text(text)
         # Errors that belong to no instruction (e.g. a point refused on load).
         loose = [e for e in report.errors if not any(i.error == e for i in cases)]
         for e in loose:

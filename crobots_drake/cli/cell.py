@@ -22,6 +22,8 @@ def _print_check_table(report):
         else:
             verdict = "ok"
         print(f"{i.label[:28]:28s} {i.t_start:8.3f} {i.duration:8.3f} {clearance}  {verdict}")
+    for line in report.detail_lines():   # TCP speeds of the movels, the I/O at its times
+        print(line)
     print(report.summary_line())
 
 

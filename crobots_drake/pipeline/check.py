@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from crobots_drake.pipeline.signals import signal_events
 from crobots_drake.pipeline.windows import planned_windows, simulated_windows
 from crobots_drake.report import CheckReport, Collision, InstructionReport
 
@@ -135,6 +136,7 @@ def _judge_limits(session, cycle, reports):
         rep.peak_velocity = [float(v) for v in lim["v"]]
         rep.peak_acceleration = [float(v) for v in lim["a"]]
         rep.peak_torque = [float(v) for v in lim["tau"]] if lim["tau"] is not None else None
+        rep.peak_tcp_speed, rep.tcp_speed_limit = lim.get("tcp_speed"), lim.get("tcp_limit")
         over = [(name, kind, frac) for kind, key in (("velocity", "v"), ("acceleration", "a"),
                                                     ("torque", "tau"))
                 if lim[key] is not None
@@ -142,6 +144,11 @@ def _judge_limits(session, cycle, reports):
         if over:
             name, kind, frac = over[0]
             rep.error = f"instruction {rep.label}: joint {name} {kind} at {frac:.3f} of its limit"
+            errors.append(rep.error)
+        elif rep.tcp_speed_limit is not None and \
+                rep.peak_tcp_speed > rep.tcp_speed_limit * (1.0 + 1e-9):
+            rep.error = (f"instruction {rep.label}: TCP speed {rep.peak_tcp_speed * 1000:.1f} "
+                         f"mm/s above its limit {rep.tcp_speed_limit * 1000:g} mm/s")
             errors.append(rep.error)
     return errors
 
@@ -192,7 +199,7 @@ def check_planned(session, planned, *, timings=None):
         clearance_tolerance=checker.clearance_tolerance, cycle_time=cycle.duration,
         min_clearance=d, min_clearance_time=t_min, min_clearance_bodies=bodies,
         instructions=reports, collisions=collisions, errors=errors, num_queries=n,
-        timings=timings)
+        timings=timings, signals=signal_events(cycle, session.scene.config))
 
 
 def check_simulated(session, cycle, *, ts, qs):
@@ -218,7 +225,8 @@ def check_simulated(session, cycle, *, ts, qs):
         workcell=session.name, program=session.program_name, motion="simulated",
         clearance_tolerance=checker.clearance_tolerance, cycle_time=float(ts[-1]),
         min_clearance=d, min_clearance_time=t_min, min_clearance_bodies=bodies,
-        instructions=reports, collisions=collisions, errors=[], num_queries=n)
+        instructions=reports, collisions=collisions, errors=[], num_queries=n,
+        signals=signal_events(cycle, session.scene.config))
 
 
 __all__ = ["check_motion", "check_planned", "check_simulated", "failed_report",

@@ -223,6 +223,12 @@ def verify(*, workcell=None, program=None, out=None, progress=False, replay=True
         "cycle_time": planned.cycle_time if planned else None,
         "per_instruction_time": ({i.label: i.duration for i in planned.instructions}
                                  if planned else {}),
+        # The I/O at its times (s), and each movel's peak TCP speed (m/s).
+        "outputs": [e.to_dict() for e in planned.outputs] if planned else [],
+        "inputs": [e.to_dict() for e in planned.inputs] if planned else [],
+        "tcp_speeds": ({i.label: {"peak_m_s": i.peak_tcp_speed, "limit_m_s": i.tcp_speed_limit}
+                        for i in planned.instructions if i.peak_tcp_speed is not None}
+                       if planned else {}),
         "min_clearance": _finite(planned.min_clearance) if planned else None,
         "min_clearance_bodies": planned.min_clearance_bodies if planned else [],
         "simulated_min_clearance": (_finite(sim.check.min_clearance)
@@ -355,6 +361,16 @@ def print_summary(result, *, file=None):
     for c in s["simulated_collisions"][:3]:
         rows.append(("contact, simulated", f"t={c['time']:.3f} s {c['instruction']}: "
                                            f"{c['bodies'][0]} vs {c['bodies'][1]}"))
+    for e in s.get("outputs", []):
+        rows.append(("output", f"t={e['time']:.3f} s {e['instruction']} "
+                               f"(number {e['number']})"))
+    for e in s.get("inputs", []):
+        rows.append(("input", f"t={e['time']:.3f} s {e['instruction']} "
+                              f"(number {e['number']})"))
+    for label, v in s.get("tcp_speeds", {}).items():
+        limit = ("joint limits only" if v["limit_m_s"] is None
+                 else f"limit {v['limit_m_s'] * 1000:g} mm/s")
+        rows.append(("TCP speed", f"{label}: peak {v['peak_m_s'] * 1000:.1f} mm/s ({limit})"))
     for name, t in s["peak_torque"].items():
         planned = t.get("planned_fraction")
         simulated = t.get("simulated_fraction")
