@@ -124,13 +124,10 @@ def test_the_tcp_never_exceeds_its_limit_and_cruises_at_it(case):
                                     case["seg_free"].t_start, case["seg_free"].t_end)
     assert free_speed.max() > 3 * v
     # The cruise: from v²/(2A) after the start to v²/(2A) before the stop
-    # (the time-optimal profile dominates the hand trapezoid), within 1 % of v;
-    # twice that ramp allowed, for toppra's constant path acceleration per grid
-    # segment, which ends the ramp inside one segment at about half the
-    # acceleration (measured: 0.99 v at 5.1 mm on the demo, 4.2 mm by hand).
+    # (the time-optimal profile dominates the hand trapezoid), within 1 % of v.
     A, L = _hand_acceleration(scene, seg.waypoints, v)
     sigma = np.linalg.norm(p - p[0], axis=1)
-    d_ramp = 2 * v**2 / (2 * A)
+    d_ramp = v**2 / (2 * A)
     cruise = (sigma >= d_ramp) & (sigma <= L - d_ramp)
     assert cruise.sum() > 0.9 * len(ts)
     assert np.all(np.abs(speed[cruise] - v) <= 0.01 * v), \
@@ -151,13 +148,14 @@ def test_the_move_takes_at_least_l_over_v_and_the_hand_bound_at_most(case):
     path = time_parameterize(qs=seg.waypoints, v_max=robot.velocity_limits,
                              a_max=robot.acceleration_limits, spline_ends=ends,
                              tcp=TcpSpeedLimit(v, scene.p_WTcp))
-    t_hand = L / v + v / A
-    assert L / v <= path.duration <= t_hand * (1 + 3e-3), (L / v, path.duration, t_hand)
+    # The trapezoid under limits reduced by the margin, and 0.1 % for toppra's grid.
+    t_hand = (L / v + v / A) / (1 - MARGIN) * (1 + 1e-3)
+    assert L / v <= path.duration <= t_hand, (L / v, path.duration, t_hand)
     _, speed, _ = _drake_speed(scene, lambda t: path.sample(t)[0], 0.0, path.duration)
     assert speed.max() <= v * (1 + 1e-3)
     # The planned move (torque limits too) is no faster than L/v either, and
     # at this speed the torques do not slow it beyond the hand bound.
-    assert L / v <= seg.duration <= t_hand * (1 + 3e-3), (L / v, seg.duration, t_hand)
+    assert L / v <= seg.duration <= t_hand, (L / v, seg.duration, t_hand)
 
 
 @pytest.mark.parametrize("factor", [1.05, "max"])

@@ -119,6 +119,8 @@ _MAX_ROUNDS = 8
 _MAX_REFINE = 4
 # Refine the grid when the needed uniform slow-down exceeds 1 + this.
 _REFINE_TOL = 5e-3
+# Pieces a grid segment where the TCP joins its speed limit is split into.
+_JOIN_PIECES = 16
 
 
 def _segment_samples(timed, n_sub):
@@ -282,7 +284,13 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
         k_samples = sample_scales(qds=qds, qdds=qdds, v_lim=v_lim, a_lim=a_lim,
                                    margin=margin, plant=plant, **kw)
         k = max(1.0, float(np.max(k_samples)))
-        if k <= 1.0 + refine_tol or round_ == _MAX_REFINE:
+        # Once: where the TCP reaches its limit inside a grid segment (the
+        # end of a ramp), toppra's constant path acceleration there ramps at
+        # about half the rate; split those segments so that the TCP cruises
+        # at the limit from (nearly) where the joints let it.
+        joins = (_tcp_joins(tcp_con, path, grid, sds)
+                 if tcp_con is not None and round_ == 0 else np.zeros(0, int))
+        if (k <= 1.0 + refine_tol and not len(joins)) or round_ == _MAX_REFINE:
             break
         # Large overshoot between grid points: split the offending segments
         # (they stay inside their spline piece) and solve again.
@@ -292,6 +300,8 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
         bad = np.flatnonzero(k_seg > 1.0 + 0.5 * refine_tol)
         pieces = np.clip(np.ceil(np.sqrt((k_seg[bad] - 1.0) / (0.5 * refine_tol))),
                          2, 8).astype(int)
+        pieces = np.concatenate([pieces, np.full(len(joins), _JOIN_PIECES)])
+        bad = np.concatenate([bad, joins])
         new = [grid[i] + (grid[i + 1] - grid[i]) * np.arange(1, m) / m
                for i, m in zip(bad, pieces)]
         grid = np.sort(np.concatenate([grid] + new))
@@ -318,6 +328,16 @@ def time_parameterize(*, qs, v_max, a_max, tau_max=None, plant=None, plant_conte
         _LOG.debug("verification exceeded a limit; slowing down by %g", k_more)
         k *= k_more * (1.0 + margin)
     raise TimingError("could not satisfy the limits after repeated slow-downs")
+
+
+def _tcp_joins(tcp_con, path, grid, sds):
+    """Grid segments (indices) with the TCP at its limit at one end only
+    (within 1e-6 of the bound ``x = ṡ²``, and below 99 % of it at the other)."""
+    x = sds**2
+    x_tcp = tcp_con.compute_constraint_params(path, grid)[-1][:, 1]
+    at = x >= (1.0 - 1e-6) * x_tcp
+    below = x < 0.99 * x_tcp
+    return np.flatnonzero((at[:-1] & below[1:]) | (below[:-1] & at[1:]))
 
 
 def _run_toppra(*, path, grid, v_lim, a_lim, tau_max, table, tcp_con=None):
