@@ -28,7 +28,12 @@ How it works
    the start and the stop are resolved. Where toppra's solution still
    overshoots a limit between grid points by more than 0.5 % (a jagged path),
    the offending segments are split and toppra is run again (at most four
-   times).
+   times). Under a TCP speed limit, the segments where the TCP reaches the
+   limit (at the bound at one end, below 99 % of it at the other: the end
+   of a ramp) are split in 16 once, since toppra's constant path
+   acceleration per segment would end the ramp at about half the rate
+   (measured on a 0.4 m line at 0.2 m/s: 0.99 v reached 5.1 mm along it
+   before, 3.85 mm after; the hand trapezoid's 4.17 mm).
 3. **TOPP-RA** (seidel solver) with toppra's ``JointVelocityConstraint``,
    for a move with a TCP speed limit (a ``movel``'s ``tcp_speed_mm_s``) the
    first-order :class:`~crobots_drake.planning.tcp_speed.TcpSpeedConstraint`
