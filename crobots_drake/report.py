@@ -77,9 +77,9 @@ class InstructionReport:
     peak_velocity: list | None = None      # |q̇| / limit per joint
     peak_acceleration: list | None = None  # |q̈| / limit per joint
     peak_torque: list | None = None        # |τ| / limit per joint
-    error: str | None = None               # unreachable, singular, limit
     peak_tcp_speed: float | None = None    # m/s, a movel's peak TCP linear speed
     tcp_speed_limit: float | None = None   # m/s, its tcp_speed_mm_s (None: joint limits only)
+    error: str | None = None               # unreachable, singular, limit
 
     @property
     def duration(self):
@@ -197,11 +197,11 @@ class CheckReport:
                  "min_clearance_lower_bound": (None if i.min_clearance_lower_bound is None
                                                else num(i.min_clearance_lower_bound)),
                  "collision": dataclasses.asdict(i.collision) if i.collision else None,
+                 **({"peak_tcp_speed_m_s": i.peak_tcp_speed,
+                     "tcp_speed_limit_m_s": i.tcp_speed_limit} if i.kind == "movel" else {}),
                  "peak_velocity": i.peak_velocity,
                  "peak_acceleration": i.peak_acceleration,
                  "peak_torque": i.peak_torque,
-                 **({"peak_tcp_speed_m_s": i.peak_tcp_speed,
-                     "tcp_speed_limit_m_s": i.tcp_speed_limit} if i.kind == "movel" else {}),
                  "error": i.error}
                 for i in self.instructions],
             "outputs": [e.to_dict() for e in self.outputs],
