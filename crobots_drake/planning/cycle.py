@@ -23,10 +23,11 @@ Point-to-point moves stop at each taught point, as the thesis's did. Every
 move is timed by :func:`crobots_drake.planning.timing.time_parameterize`
 with the joint velocity, acceleration and torque limits (through Drake's
 inverse dynamics of the scene's plant, payload included), scaled by the
-instruction's speed override, and a ``movel``'s ``tcp_speed_mm_s`` as a
-limit on the TCP's linear speed (:func:`tcp_limit`,
-:mod:`crobots_drake.planning.tcp_speed`). A move to where the robot already is takes no
+instruction's speed override. A move to where the robot already is takes no
 time.
+
+A ``movel``'s ``tcp_speed_mm_s`` is a limit on the TCP's linear speed in the
+timing as well (:func:`tcp_limit`, :mod:`crobots_drake.planning.tcp_speed`).
 """
 
 import bisect
