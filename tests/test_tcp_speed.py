@@ -186,9 +186,31 @@ def test_cycle_limits_report_each_movels_peak_tcp_speed_and_limit(case):
         assert lim["ok"]
 
 
-def test_tcp_speed_of_a_pure_rotation_about_the_tcp_is_zero():
-    """tcp_speed's finite differences: a point on the rotation axis does not move,
-    one at radius r moves at r ω (closed form)."""
+@pytest.mark.parametrize("v_tcp", [0.5, 0.05])
+def test_a_cartesian_gantrys_diagonal_is_the_closed_form_trapezoid(v_tcp):
+    """Two prismatic joints, TCP p = (q0, q1, 0): along the diagonal the TCP
+    speed is |q̇| and each joint takes 1/√2 of the TCP's acceleration, so the
+    move is the rest-to-rest trapezoid of length L = √2 d at speed v_tcp and
+    acceleration √2 a (the joints' own speed limit 1 m/s does not bind)."""
+    d, a = 0.8, 2.0
+    qs = np.linspace([0.0, 0.0], [d, d], 5)
+    path = time_parameterize(qs=qs, v_max=1.0, a_max=a,
+                             tcp=TcpSpeedLimit(v_tcp, lambda q: np.column_stack(
+                                 [q[:, 0], q[:, 1], np.zeros(len(q))])))
+    L, A = np.sqrt(2) * d, np.sqrt(2) * a
+    t_closed = L / v_tcp + v_tcp / A
+    assert path.duration == pytest.approx(t_closed / (1 - MARGIN), rel=2e-3)
+    assert path.duration >= L / v_tcp
+    ts = np.linspace(0, path.duration, 2001)
+    _, qds, _ = path.sample(ts)
+    speed = np.linalg.norm(qds, axis=1)
+    assert speed.max() <= v_tcp
+    assert speed.max() == pytest.approx(v_tcp * (1 - MARGIN), rel=1e-6)
+
+
+def test_tcp_speed_is_r_omega_and_zero_for_a_joint_that_does_not_move_the_tcp():
+    """tcp_speed's finite differences: a point at radius r turning at ω moves
+    at r ω (closed form); a joint that does not move it gives 0."""
     def p_of_q(q):   # a planar point at radius 0.5 m about z, angle q[0]; q[1] unused
         return np.stack([0.5 * np.cos(q[:, 0]), 0.5 * np.sin(q[:, 0]),
                          np.zeros(len(q))], axis=1)
