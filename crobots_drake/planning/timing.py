@@ -39,8 +39,8 @@ How it works
    first-order :class:`~crobots_drake.planning.tcp_speed.TcpSpeedConstraint`
    ``|J(q) p'(s)| ṡ <= v_tcp`` (``x = ṡ² <= (v_tcp / |J p'|)²`` at each grid
    point, ``J p'`` by central differences of the TCP position function through
-   the kinematics), and one custom second-order constraint that stacks joint acceleration and joint
-   torque, discretised with toppra's *interpolation* scheme (the constraint is
+   the kinematics), and one custom second-order constraint that stacks
+   joint acceleration and joint torque, discretised with toppra's *interpolation* scheme (the constraint is
    enforced at both ends of each segment with the segment's path
    acceleration). Torque comes from Drake's rigid-body dynamics along the
    path: with ``q = p(s)``, ``q̇ = p'(s) ṡ``, ``q̈ = p''(s) ṡ² + p'(s) s̈`` and
@@ -67,8 +67,7 @@ How it works
    scales by ``1/k``, acceleration by ``1/k²`` and torque as
    ``τ_k = (τ + τ_g) / k² − τ_g``; the TCP speed, a velocity, by ``1/k``
    like the joint speeds (its samples from the same finite differences), so
-   the needed ``k`` is solved for in closed
-   form per sample (no bisection). The slowed trajectory is then verified on
+   the needed ``k`` is solved for in closed form per sample (no bisection). The slowed trajectory is then verified on
    ``n_verify`` samples uniform in time, with torques from Drake's
    ``CalcInverseDynamics`` directly; should any sample exceed a limit, ``k``
    is raised again from those samples (repeated until none does). Giving
