@@ -40,10 +40,10 @@ How it works
    ``|J(q) p'(s)| ṡ <= v_tcp`` (``x = ṡ² <= (v_tcp / |J p'|)²`` at each grid
    point, ``J p'`` by central differences of the TCP position function through
    the kinematics), and one custom second-order constraint that stacks
-   joint acceleration and joint torque, discretised with toppra's *interpolation* scheme (the constraint is
-   enforced at both ends of each segment with the segment's path
-   acceleration). Torque comes from Drake's rigid-body dynamics along the
-   path: with ``q = p(s)``, ``q̇ = p'(s) ṡ``, ``q̈ = p''(s) ṡ² + p'(s) s̈`` and
+   joint acceleration and joint torque, discretised with toppra's
+   *interpolation* scheme (the constraint is enforced at both ends of each
+   segment with the segment's path acceleration). Torque comes from Drake's
+   rigid-body dynamics along the path: with ``q = p(s)``, ``q̇ = p'(s) ṡ``, ``q̈ = p''(s) ṡ² + p'(s) s̈`` and
    Drake's convention ``M q̈ + C(q, q̇) q̇ = τ_g(q) + τ``,
 
    ``τ = M p' s̈ + (M p'' + C(q, p') p') ṡ² − τ_g(q) = A(s) s̈ + B(s) ṡ² + C(s)``
@@ -67,9 +67,9 @@ How it works
    scales by ``1/k``, acceleration by ``1/k²`` and torque as
    ``τ_k = (τ + τ_g) / k² − τ_g``; the TCP speed, a velocity, by ``1/k``
    like the joint speeds (its samples from the same finite differences), so
-   the needed ``k`` is solved for in closed form per sample (no bisection). The slowed trajectory is then verified on
-   ``n_verify`` samples uniform in time, with torques from Drake's
-   ``CalcInverseDynamics`` directly; should any sample exceed a limit, ``k``
+   the needed ``k`` is solved for in closed form per sample (no bisection).
+   The slowed trajectory is then verified on ``n_verify`` samples uniform in
+   time, with torques from Drake's ``CalcInverseDynamics`` directly; should any sample exceed a limit, ``k``
    is raised again from those samples (repeated until none does). Giving
    toppra reduced limits instead would cost the same time everywhere, as the
    uniform slow-down does, so no such margin is applied before toppra. On
@@ -85,7 +85,8 @@ columns, convert with ``.T``.
 
 The code is cut by concept: :mod:`~crobots_drake.planning.path` (steps 1-2),
 :mod:`~crobots_drake.planning.dynamics` (step 3),
-:mod:`~crobots_drake.planning.limits` (step 4) and
+:mod:`~crobots_drake.planning.limits` (step 4),
+:mod:`~crobots_drake.planning.tcp_speed` (the TCP speed limit, steps 3-4) and
 :mod:`~crobots_drake.planning.timed_path` (the result); this module runs them.
 """
 
