@@ -43,7 +43,8 @@ How it works
    joint acceleration and joint torque, discretised with toppra's
    *interpolation* scheme (the constraint is enforced at both ends of each
    segment with the segment's path acceleration). Torque comes from Drake's
-   rigid-body dynamics along the path: with ``q = p(s)``, ``q̇ = p'(s) ṡ``, ``q̈ = p''(s) ṡ² + p'(s) s̈`` and
+   rigid-body dynamics along the path: with ``q = p(s)``, ``q̇ = p'(s) ṡ``,
+   ``q̈ = p''(s) ṡ² + p'(s) s̈`` and
    Drake's convention ``M q̈ + C(q, q̇) q̇ = τ_g(q) + τ``,
 
    ``τ = M p' s̈ + (M p'' + C(q, p') p') ṡ² − τ_g(q) = A(s) s̈ + B(s) ṡ² + C(s)``
@@ -69,7 +70,8 @@ How it works
    like the joint speeds (its samples from the same finite differences), so
    the needed ``k`` is solved for in closed form per sample (no bisection).
    The slowed trajectory is then verified on ``n_verify`` samples uniform in
-   time, with torques from Drake's ``CalcInverseDynamics`` directly; should any sample exceed a limit, ``k``
+   time, with torques from Drake's ``CalcInverseDynamics`` directly; should
+   any sample exceed a limit, ``k``
    is raised again from those samples (repeated until none does). Giving
    toppra reduced limits instead would cost the same time everywhere, as the
    uniform slow-down does, so no such margin is applied before toppra. On
