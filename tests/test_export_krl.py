@@ -5,7 +5,6 @@ the pair written and read as one unit (sha256 and pair tag).
 
 import dataclasses
 import hashlib
-import math
 import os
 
 import numpy as np
