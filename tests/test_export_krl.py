@@ -31,7 +31,6 @@ def test_krl_round_trip(tmp_path, joint_types):
     js = si_joint_scale(data.joint_types, "mm", "deg")
     targets = [m for m in moves if not m[1]]
     assert len(targets) == data.num_points
-    limits = data.joint_velocity_limits
     for i, (ident, _, vel) in enumerate(targets):
         axes = decls[ident]
         q = np.array([axes["A1"], axes["A2"], axes["A3"]]) / js
