@@ -3,14 +3,19 @@
 ``IMPORTERS`` maps a file suffix to the function reading that language
 (``read(text, *, path, cell) -> ImportedProgram``); :func:`import_program`
 picks it by the file's suffix, reads the file and returns the program.yaml
-text and the notes for stderr. RAPID (``.mod``, ``.modx``) is read today;
-KRL and URScript are added by registering their suffixes.
+text and the notes for stderr. RAPID (``.mod``, ``.modx``) and URScript
+(``.script``, ``.urscript``) are read; KRL is added by registering its
+suffix. :func:`load_imported_program` reads a controller program straight
+into a :class:`~crobots_drake.program.ProgramFile` (``crobots check CELL
+prog.mod``): nothing is written, and messages name the controller file and
+its lines.
 """
 
 from pathlib import Path
 
 from crobots_drake.errors import ProgramError
 from crobots_drake.importers.program_text import program_text
+from crobots_drake.yaml_config import LineIndex
 
 
 def _rapid(text, *, path, cell):
@@ -18,8 +23,18 @@ def _rapid(text, *, path, cell):
     return rapid_program(text, path=path, cell=cell)
 
 
+def _urscript(text, *, path, cell):
+    from crobots_drake.importers.urscript_program import urscript_program
+    return urscript_program(text, path=path, cell=cell)
+
+
 #: File suffix (lower case) -> reader of that language.
-IMPORTERS = {".mod": _rapid, ".modx": _rapid}
+IMPORTERS = {".mod": _rapid, ".modx": _rapid, ".script": _urscript, ".urscript": _urscript}
+
+
+def is_controller_program(path):
+    """True when ``path``'s suffix is a controller language an importer reads."""
+    return Path(path).suffix.lower() in IMPORTERS
 
 
 def import_program(*, path, workcell):
@@ -38,17 +53,62 @@ def import_program(*, path, workcell):
     (str, list of str)
         The program.yaml text and the notes (for stderr).
     """
-    from crobots_drake.fileio import read_capped
     from crobots_drake.workcell.config import load_workcell
-    path = Path(path)
+    cell = workcell if hasattr(workcell, "config") else load_workcell(workcell)
+    program = _read(Path(path), cell)
+    return program_text(program), list(program.notes)
+
+
+def _read(path, cell):
+    from crobots_drake.fileio import read_capped
     reader = IMPORTERS.get(path.suffix.lower())
     if reader is None:
         raise ProgramError(f"{path}: unknown program language {path.suffix!r}; "
                            f"import reads {', '.join(sorted(IMPORTERS))}")
+    if not path.is_file():
+        raise ProgramError(f"{path}: no such program file")
     text = read_capped(path, what="robot program", error=ProgramError)
-    cell = load_workcell(workcell)
-    program = reader(text, path=path, cell=cell)
-    return program_text(program), list(program.notes)
+    return reader(text, path=path, cell=cell)
 
 
-__all__ = ["IMPORTERS", "import_program"]
+class SourceLines(LineIndex):
+    """The lines of an imported program's points and instructions in the
+    controller file (a :class:`~crobots_drake.yaml_config.LineIndex`)."""
+
+    def __init__(self, filename, program):
+        super().__init__(filename, None)
+        for pt in program.points:
+            if pt.line is not None:
+                self._lines[("points", pt.name)] = pt.line
+        for k, ins in enumerate(program.instructions):
+            if ins.line is not None:
+                self._lines[("instructions", k)] = ins.line
+
+
+def load_imported_program(*, path, workcell):
+    """A controller program read as a crobots program, in memory.
+
+    Parameters
+    ----------
+    path : str or Path
+        The controller program (a suffix of ``IMPORTERS``).
+    workcell : workcell.config.Workcell
+        The loaded cell the program is mapped onto.
+
+    Returns
+    -------
+    (program.ProgramFile, list of str)
+        The program (its messages name ``path`` and the controller file's
+        lines) and the importer's notes (for stderr).
+    """
+    import dataclasses
+    from crobots_drake.program import load_program_text
+    path = Path(path)
+    program = _read(path, workcell)
+    loaded = load_program_text(program_text(program), path=path)
+    return (dataclasses.replace(loaded, lines=SourceLines(str(path), program)),
+            list(program.notes))
+
+
+__all__ = ["IMPORTERS", "SourceLines", "import_program", "is_controller_program",
+           "load_imported_program"]

@@ -17,6 +17,7 @@ class ImportedPoint:
     name: str
     fields: dict
     comment: str = ""
+    line: int | None = None   # its line in the controller program (for messages)
 
 
 @dataclasses.dataclass
@@ -24,6 +25,7 @@ class ImportedInstruction:
     """One instruction: ``fields`` is the program's instruction mapping."""
     fields: dict
     comment: str = ""
+    line: int | None = None   # its line in the controller program (for messages)
 
 
 @dataclasses.dataclass

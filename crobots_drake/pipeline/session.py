@@ -85,6 +85,20 @@ def make_checker(*, scene, clearance_tolerance=None):
         influence_distance=max(INFLUENCE_DISTANCE, tol + 0.05))
 
 
+def _load_program(path, cell, load):
+    """A program.yaml / teach file, or a controller program (RAPID .mod, URScript
+    .script, ... : crobots_drake.importers.IMPORTERS) imported in memory for
+    ``cell``; the importer's notes go to stderr."""
+    import sys
+    from crobots_drake.importers import is_controller_program, load_imported_program
+    if not is_controller_program(path):
+        return load(path)
+    program_file, notes = load_imported_program(path=path, workcell=cell)
+    for note in notes:
+        sys.stderr.write(f"crobots: note: {note}\n")
+    return program_file
+
+
 def open_session(*, workcell, program=None, load_program=True, require_program=True,
                  clearance_tolerance=None, meshcat=None):
     """Loads a cell, its robot, (its program,) its scene and its checker.
@@ -94,8 +108,10 @@ def open_session(*, workcell, program=None, load_program=True, require_program=T
     workcell : path or workcell.config.Workcell
         A work cell folder or its ``workcell.yaml``.
     program : path, optional
-        ``program.yaml`` or a thesis teach file; default the cell's
-        ``program.yaml``.
+        ``program.yaml``, a thesis teach file or a controller program (RAPID
+        ``.mod``, URScript ``.script``, ...: any suffix of
+        :data:`crobots_drake.importers.IMPORTERS`), which is imported for
+        this cell in memory; default the cell's ``program.yaml``.
     load_program : bool
         Load the program file (False: only the cell, e.g. ``home``).
     require_program : bool
@@ -122,7 +138,7 @@ def open_session(*, workcell, program=None, load_program=True, require_program=T
         path = path / "program.yaml"
     program_file = None
     if load_program and (require_program or path.exists()):
-        program_file = load(path)
+        program_file = _load_program(path, cell, load)
     scene = MakeScene(workcell=cell, meshcat=meshcat, robot_model=robot_model)
     checker = make_checker(scene=scene, clearance_tolerance=clearance_tolerance)
     return Session(workcell=cell, scene=scene, checker=checker, program_path=path,
