@@ -29,7 +29,7 @@ from crobots_drake.importers.rapid import parse_rapid
 HAND_MODULE = """MODULE  WeldSeam
   !***********************************************************
   ! Fillet weld of the T-joint, taught by hand (not by crobots)
-  !***********************************************************
+  PERS tooldata tTorch := [TRUE, [[0, 0, 300], [1, 0, 0, 0]], [2, [0, 0, 150], [1, 0, 0, 0], 0, 0, 0]];
   CONST speeddata vWeld := [ 20, 500, 5000, 1000 ];   ! 20 mm/s along the seam
   CONST zonedata zApproach:=[FALSE,10,15,15,1.5,15,1.5];
   CONST jointtarget jHome:=[[0,0,60,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
@@ -44,13 +44,13 @@ HAND_MODULE = """MODULE  WeldSeam
 
   PROC main()
     MoveAbsJ jHome\\NoEOffs, v1000, fine, tool0;
-    MoveJ pApproach, v500, zApproach, tool0\\WObj:=wobj0;
-    MoveL pSeamStart,v100,fine,tool0;
+    MoveJ pApproach, v500, zApproach, tTorch\\WObj:=wobj0;
+    MoveL pSeamStart,v100,fine,ttorch;
     WaitTime 0.5;      ! arc start
     MoveL pSeamEnd, vWeld,
-          fine, tool0;
+          fine, tTorch;
     WaitTime \\InPos, 0.25;
-    movel PRETRACT, v200, z10, tool0;
+    movel PRETRACT, v200, z10, tTorch;
     MoveAbsJ jHome,v1000,fine,tool0;
   ENDPROC
 ENDMODULE
@@ -119,8 +119,13 @@ def test_robtargets_map_through_X_WB(tmp_path):
     assert program["instructions"][6]["movel"] == "pRetract"   # RAPID names ignore case
     assert any("zone zApproach treated as a stop" in n and "line 19" in n for n in notes)
     assert any("zone z10 treated as a stop" in n and "line 25" in n for n in notes)
-    assert any("not yet honoured" in n for n in notes)
+    assert any("MoveJ/MoveAbsJ speeds" in n and "lines 18, 19, 26" in n for n in notes)
     assert "v_tcp 20 mm/s" in program_text and "vWeld" in program_text
+    # MoveL v_tcp is the movel's TCP speed (v100, vWeld = 20, v200 mm/s: ABB's table).
+    assert [ins.get("tcp_speed_mm_s") for ins in program["instructions"] if "movel" in ins] \
+        == [100.0, 20.0, 200.0]
+    # tTorch's tframe is the cell's own torch (0.30 m along z): no tool change.
+    assert not any("tool" in ins for ins in program["instructions"])
 
 
 def _write(folder, text, name="prog.mod"):
@@ -135,7 +140,7 @@ def test_hand_module_checks_and_resolves_to_the_robtargets(tmp_path, weld_scene)
     from crobots_drake.program import tcp_rotation_W
     proc, src, out = _import(tmp_path, HAND_MODULE, WORKCELLS / "irb2400_weld")
     assert proc.returncode == 0, proc.stderr
-    assert "treated as a stop" in proc.stderr and "not yet honoured" in proc.stderr
+    assert "treated as a stop" in proc.stderr and "MoveJ/MoveAbsJ speeds" in proc.stderr
     check = crobots("check", WORKCELLS / "irb2400_weld", out)
     assert check.returncode == 0, check.stdout + check.stderr
     program = _resolved(weld_scene, out)
@@ -206,6 +211,8 @@ def _main(body, decl=""):
     return f"MODULE M\n{decl}  PROC main()\n{body}  ENDPROC\nENDMODULE\n"
 
 
+#: The weld cell's own torch as a tooldata: 300 mm along the flange's z.
+TORCH = "  PERS tooldata tTorch:=[TRUE,[[0,0,300],[1,0,0,0]],[2,[0,0,150],[1,0,0,0],0,0,0]];\n"
 P1 = "  CONST robtarget p1:=[[900,0,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];\n"
 
 
@@ -218,8 +225,22 @@ P1 = "  CONST robtarget p1:=[[900,0,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,
     (_main("    FOR i FROM 1 TO 3 DO\n", P1), 4, "FOR"),
     (_main("    IF TRUE THEN\n", P1), 4, "IF"),
     (_main("    my_routine;\n", P1), 4, "my_routine: not yet supported"),
-    (_main("    SetDO do_gripper, 1;\n", P1), 4, "SetDO: I/O is not yet supported"),
-    (_main("    Reset do_gripper;\n", P1), 4, "Reset: I/O is not yet supported"),
+    (_main("    WaitDI di_part, 1;\n", P1), 4, "without \\MaxTime the wait is unbounded"),
+    (_main("    WaitDI di_part, 1 \\TimeFlag:=flag;\n", P1), 4, "\\TimeFlag"),
+    (_main("    SetDO do_gripper, 2;\n", P1), 4, "the value must be 1 or 0"),
+    (_main("    SetDO \\SDelay:=0.2, do_gripper, 1;\n", P1), 4, "\\SDelay"),
+    (_main("    PulseDO do_gripper;\n", P1), 4, "PulseDO: not yet supported"),
+    (_main("    MoveL p1, v100, fine, tGun;\n", P1), 4, "unknown tooldata 'tGun'"),
+    (_main("    GripLoad lPart;\n", P1), 4, "GripLoad lPart"),
+    (_main("    MoveL p1, v100, fine, tool0;\n",
+           P1 + "  PERS tooldata t:=[FALSE,[[0,0,300],[1,0,0,0]],[2,[0,0,1],[1,0,0,0],0,0,0]];\n"),
+     3, "robhold FALSE"),
+    (_main("    MoveL p1, v100, fine, tool0;\n",
+           P1 + "  PERS tooldata t:=[TRUE,[[0,0,300],[1,0,0]],[2,[0,0,1],[1,0,0,0],0,0,0]];\n"),
+     3, "expected [robhold"),
+    (_main("    MoveL p1, v100, fine, tool0;\n",
+           P1 + "  PERS wobjdata w:=[FALSE,TRUE,\"\",[[0,0,0],[1,0,0,0]],[[0,0,0],[1,0,0,0]]];\n"),
+     3, "wobjdata declarations are not yet supported"),
     (_main("    MoveL p1, v123, fine, tool0;\n", P1), 4, "unknown speeddata 'v123'"),
     (_main("    MoveL p1, v100, fine, tool0\\WObj:=wobjTable;\n", P1), 4, "WObj"),
     ("MODULE M\n" + P1 + "  PROC main()\n    MoveL p1, v100, fine, tool0;\nENDMODULE\n",
@@ -271,8 +292,8 @@ def test_routine_data_and_an_inline_robtarget():
 
 def test_a_robtarget_named_like_a_yaml_bool_and_a_bad_quaternion(tmp_path):
     """A point named ``on`` stays a name; a quaternion of norm 1.01 is refused."""
-    body = "    MoveL on, v100, fine, tool0;\n"
-    decl = P1.replace(" p1:=", " on:=")
+    body = "    MoveL on, v100, fine, tTorch;\n"
+    decl = P1.replace(" p1:=", " on:=") + TORCH
     text, _ = import_program(path=_write(tmp_path, _main(body, decl)),
                              workcell=WORKCELLS / "irb2400_weld")
     program = yaml.safe_load(text)

@@ -78,8 +78,9 @@ def add_cell_arguments(p):
     p.add_argument("workcell", metavar="WORKCELL",
                    help="work cell folder or its workcell.yaml")
     p.add_argument("program", metavar="PROGRAM", nargs="?", default=None,
-                   help="program.yaml or a thesis teach file (default: the "
-                        "cell's program.yaml)")
+                   help="program.yaml, a thesis teach file, or a controller program "
+                        "(RAPID .mod, URScript .script, ...) imported for the cell "
+                        "(default: the cell's program.yaml)")
 
 
 def usage_error(message):

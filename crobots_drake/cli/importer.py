@@ -1,10 +1,12 @@
 """``crobots import FILE --cell WORKCELL -o program.yaml``: a controller program read in.
 
 The language comes from the file's suffix (:data:`crobots_drake.importers.IMPORTERS`:
-RAPID ``.mod``/``.modx`` today). The program is written atomically; on bad
-input (exit 2, file:line and the construct) nothing is written and an
-existing output file is left as it was. Notes (zones treated as stops, TCP
-speeds not honoured) go to stderr.
+RAPID ``.mod``/``.modx``, URScript ``.script``/``.urscript``). The program is
+written atomically; on bad input (exit 2, file:line and the construct)
+nothing is written and an existing output file is left as it was. Notes
+(zones and blends treated as stops, joint speeds read as a fraction of the
+limits, ignored messages) go to stderr. ``crobots check CELL FILE`` (and
+verify, run, simulate, export) reads the same files directly.
 """
 
 import sys
@@ -25,9 +27,9 @@ def _cmd_import(args):
 
 def register(sub):
     """Adds ``import`` to the ``crobots`` subcommands."""
-    p = sub.add_parser("import", help="read a controller program (ABB RAPID .mod) into a "
-                       "crobots program for a work cell")
-    p.add_argument("file", help="the controller program (.mod, .modx)")
+    p = sub.add_parser("import", help="read a controller program (ABB RAPID .mod, URScript "
+                       ".script) into a crobots program for a work cell")
+    p.add_argument("file", help="the controller program (.mod, .modx, .script, .urscript)")
     p.add_argument("--cell", required=True, metavar="WORKCELL",
                    help="the work cell (folder or workcell.yaml) whose robot runs it")
     p.add_argument("-o", "--output", required=True, metavar="PROGRAM",

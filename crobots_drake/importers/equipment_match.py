@@ -94,9 +94,10 @@ def payload_cog_F(equipment, name, tool):
     return R @ np.asarray(equipment.payloads[name].p_com, float) + p
 
 
-def match_payload_mass(equipment, mass, *, where, what, cog_F=None, tool=DEFAULT_TOOL):
-    """The cell payload of mass ``mass`` (kg) (and centre of gravity ``cog_F``,
-    flange frame, m, when given), or :data:`NO_PAYLOAD` for 0 kg.
+def match_payload_mass(equipment, mass, *, where, what, cog_T=None):
+    """The cell payload of mass ``mass`` (kg) (and centre of gravity ``cog_T``,
+    TCP frame, m, when given: the payload's ``p_com``), or :data:`NO_PAYLOAD`
+    for 0 kg.
 
     Returns
     -------
@@ -118,21 +119,20 @@ def match_payload_mass(equipment, mass, *, where, what, cog_F=None, tool=DEFAULT
         raise ProgramError(f"{where}: {what}: no payload of the cell has mass {mass:g} kg "
                            f"(within {MASS_TOL_KG:g} kg); the cell's payloads: "
                            f"{known or 'none (declare payloads: in the work cell)'}")
-    if cog_F is not None:
-        cog_F = np.asarray(cog_F, float)
-        found = [n for n in found
-                 if np.max(np.abs(payload_cog_F(equipment, n, tool) - cog_F)) <= COG_TOL_M] \
-            or _refuse_cog(found, equipment, cog_F, tool, where, what)
+    if cog_T is not None:
+        cog_T = np.asarray(cog_T, float)
+        fits = [n for n in found if np.max(np.abs(
+            np.asarray(equipment.payloads[n].p_com, float) - cog_T)) <= COG_TOL_M]
+        if not fits:
+            theirs = ", ".join(f"{n} {_mm(equipment.payloads[n].p_com)} mm" for n in found)
+            raise ProgramError(f"{where}: {what}: centre of gravity {_mm(cog_T)} mm (TCP "
+                               f"frame) is not the payload's (within {COG_TOL_M:g} m): "
+                               f"{theirs}")
+        found = fits
     if len(found) > 1:
         raise ProgramError(f"{where}: {what}: payloads {', '.join(found)} all have mass "
                            f"{mass:g} kg; give them different masses or centres of gravity")
     return found[0]
-
-
-def _refuse_cog(found, equipment, cog_F, tool, where, what):
-    theirs = ", ".join(f"{n} {_mm(payload_cog_F(equipment, n, tool))} mm" for n in found)
-    raise ProgramError(f"{where}: {what}: centre of gravity {_mm(cog_F)} mm (flange frame) "
-                       f"is not the payload's (within {COG_TOL_M:g} m): {theirs}")
 
 
 def output_by_number(equipment, number, *, where, what):

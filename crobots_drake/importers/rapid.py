@@ -6,12 +6,15 @@ file, line and construct; nothing is skipped silently):
 - declarations ``[LOCAL|TASK] CONST|PERS|VAR`` of ``robtarget``
   (``[[x,y,z] mm, [q1,q2,q3,q4] = w,x,y,z, [cf1,cf4,cf6,cfx], [eax_a..f]]``),
   ``jointtarget`` (``[[rax_1..rax_6] deg or mm, [eax]]``), ``speeddata``
-  (``[v_tcp mm/s, v_ori, v_leax, v_reax]``) and ``zonedata``;
-- the predefined speeds ``v5``..``v7000``, ``vmax`` and zones ``fine``,
-  ``z0``..``z200``;
+  (``[v_tcp mm/s, v_ori, v_leax, v_reax]``), ``zonedata``, ``tooldata``
+  (``[robhold, [[x,y,z] mm, [q1..q4]], loaddata]``, robhold TRUE) and
+  ``loaddata`` (``[mass kg, [cx,cy,cz] mm, [aom q1..q4], ix, iy, iz]``);
+- the predefined speeds ``v5``..``v7000``, ``vmax``, zones ``fine``,
+  ``z0``..``z200``, ``tool0`` (the flange) and ``load0`` (no load);
 - in ``PROC main()``: ``MoveJ``, ``MoveL``, ``MoveAbsJ`` (tool ``tool0`` or
-  any tool name: the cell's tool is used; work object ``wobj0`` only) and
-  ``WaitTime [\\InPos,] s``;
+  a declared tooldata; work object ``wobj0`` only), ``WaitTime [\\InPos,] s``,
+  ``SetDO sig, 1|0``, ``Set sig``, ``Reset sig``, ``WaitDI sig, 1|0
+  \\MaxTime:=s`` and ``GripLoad load``;
 - comments (``!``) and statements spread over several lines (a statement
   ends at its ``;``).
 
@@ -21,18 +24,23 @@ W through the cell's ``X_WB``: X_WT = X_WB · X_BT. Jointtargets are the
 controller's axis values, which are the robot's own joint values in its
 controller convention (a library model's, else crobots' own), so they are
 written as ``joints:`` with the robot's joint names (deg or mm).
+:mod:`~crobots_drake.importers.rapid_program` maps signals, tools and loads
+onto the cell's ``outputs``/``inputs``, ``tools`` and ``payloads``.
 
-Limits of this first slice (each reported, never hidden): a move's TCP speed
-is not honoured (the program format has only a fraction of the joint
-limits: ``speed: 1.0``, the RAPID speed in a comment and a note on stderr);
-zones other than ``fine``/``z0`` are treated as stops (stderr); confdata is
-recorded in a comment, the IK branch is crobots' nearest one; ``SetDO`` and
-``Reset`` are refused (the program format has no I/O instruction yet), as
-are ``tooldata`` and ``wobjdata`` declarations.
+Limits of this slice (each reported, never hidden): a MoveL's v_tcp is its
+``tcp_speed_mm_s``; a MoveJ/MoveAbsJ's speeddata is not a joint speed, so
+those moves run at ``speed: 1.0`` (the joint limits; the RAPID speed in a
+comment and a note on stderr); zones other than ``fine``/``z0`` are treated
+as stops (stderr); confdata is recorded in a comment, the IK branch is
+crobots' nearest one; ``WaitDI`` without ``\\MaxTime`` is refused (the
+verified cycle needs a bound); a stationary tool (robhold FALSE),
+``wobjdata``, other I/O (``SetAO``, ``PulseDO``, ``WaitDO``, ...) and
+routines other than ``main`` are refused.
 
 Source: ABB, *Technical reference manual - RAPID Instructions, Functions and
 Data types* (``robtarget``, ``jointtarget``, ``speeddata``, ``zonedata``,
-``MoveJ``, ``MoveL``, ``MoveAbsJ``, ``WaitTime``).
+``tooldata``, ``loaddata``, ``MoveJ``, ``MoveL``, ``MoveAbsJ``, ``WaitTime``,
+``SetDO``, ``Set``, ``Reset``, ``WaitDI``, ``GripLoad``).
 """
 
 import dataclasses
@@ -56,7 +64,11 @@ QUAT_NORM_TOL = 1e-3
 #: RAPID's "axis not used" value (9E9).
 UNUSED = 9e8
 
-_DATA_TYPES = ("robtarget", "jointtarget", "speeddata", "zonedata")
+_DATA_TYPES = ("robtarget", "jointtarget", "speeddata", "zonedata", "tooldata", "loaddata")
+#: The predefined tool0 (the flange) and load0 (no load).
+TOOL0 = [True, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]],
+         [0.001, [0.0, 0.0, 0.001], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0]]
+LOAD0 = [0.001, [0.0, 0.0, 0.001], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0]
 _BLOCK_WORDS = {"IF", "ELSE", "ELSEIF", "ENDIF", "WHILE", "ENDWHILE", "FOR", "ENDFOR",
                 "TEST", "CASE", "DEFAULT", "ENDTEST", "GOTO", "RETURN", "TRAP", "ENDTRAP",
                 "FUNC", "ENDFUNC", "ERROR", "BACKWARD", "UNDO", "RECORD", "ENDRECORD"}
@@ -83,14 +95,18 @@ class RapidTarget:
 @dataclasses.dataclass
 class RapidMove:
     """One instruction of ``PROC main()`` in the program's terms."""
-    kind: str                  # movej | movel | wait
+    kind: str                  # movej | movel | wait | set_output | wait_input | payload
     line: int
-    rapid: str                 # the RAPID instruction (MoveJ, MoveL, MoveAbsJ, WaitTime)
+    rapid: str                 # the RAPID instruction (MoveJ, MoveL, MoveAbsJ, WaitTime, ...)
     target: str | None = None  # lower-case key of the target
     speed_mm_s: float | None = None
     speed_name: str = ""
     zone: str = ""
-    wait_s: float | None = None
+    wait_s: float | None = None   # WaitTime; WaitDI's \MaxTime
+    tool: str = ""             # a move's tool: lower-case key of a tooldata, or tool0
+    signal: str = ""           # SetDO / Set / Reset / WaitDI: the signal as spelt
+    value: bool | None = None  # the signal's value
+    load: str = ""             # GripLoad: lower-case key of a loaddata, or load0
 
 
 @dataclasses.dataclass
@@ -100,6 +116,8 @@ class RapidModule:
     targets: dict      # lower-case name -> RapidTarget
     moves: list        # RapidMove, in order
     notes: list        # lines for stderr: zones treated as stops (with their lines)
+    tools: dict = dataclasses.field(default_factory=dict)   # key -> RapidTarget (tooldata)
+    loads: dict = dataclasses.field(default_factory=dict)   # key -> RapidTarget (loaddata)
 
 
 class _Reader:
@@ -244,6 +262,8 @@ def parse_rapid(text, *, path):
     """
     reader = _Reader(text, path)
     targets, speeds, zones, moves, notes = {}, {}, {}, [], []
+    data = {"tooldata": {"tool0": RapidTarget("tooldata", "tool0", TOOL0, 0)},
+            "loaddata": {"load0": RapidTarget("loaddata", "load0", LOAD0, 0)}}
     name, state, inline = "", "top", 0   # state: top | main | after
     decl = re.compile(rf"^(?:(?:LOCAL|TASK)\s+)?(CONST|PERS|VAR)\s+({_IDENT})\s+({_IDENT})"
                       rf"\s*(?::=\s*(.*))?$", re.IGNORECASE | re.DOTALL)
@@ -276,12 +296,12 @@ def parse_rapid(text, *, path):
             continue
         m = decl.match(st.text)
         if m and (state != "main" or not moves):   # routine data heads a PROC
-            _declare(reader, m, st.line, targets, speeds, zones)
+            _declare(reader, m, st.line, targets, speeds, zones, data)
             continue
         if state != "main":
             reader.fail(st.line, f"{words[0]}: not a declaration of the subset read "
                         f"({', '.join(_DATA_TYPES)}) outside PROC main()")
-        moves.append(_instruction(reader, st, targets, speeds, zones, notes, inline))
+        moves.append(_instruction(reader, st, targets, speeds, zones, notes, inline, data))
         if moves[-1].target and moves[-1].target.startswith("_line"):
             inline += 1
     if state == "main":
@@ -294,17 +314,19 @@ def parse_rapid(text, *, path):
     notes = [f"{reader.path}: zone {zone} treated as a stop (blending is not yet "
              f"supported), line{'s' if len(lines) > 1 else ''} {', '.join(lines)}"
              for zone, lines in lines_of.items()]
-    return RapidModule(name=name or "rapid", targets=targets, moves=moves, notes=notes)
+    return RapidModule(name=name or "rapid", targets=targets, moves=moves, notes=notes,
+                       tools=data["tooldata"], loads=data["loaddata"])
 
 
-def _declare(reader, m, line, targets, speeds, zones):
+def _declare(reader, m, line, targets, speeds, zones, tables):
     storage, dtype, ident, value = m.group(1), m.group(2).lower(), m.group(3), m.group(4)
     what = f"{storage.upper()} {dtype} {ident}"
     if dtype not in _DATA_TYPES:
         reader.fail(line, f"{what}: {dtype} declarations are not yet supported (read: "
                     f"{', '.join(_DATA_TYPES)})")
     key = ident.lower()
-    if key in targets or key in speeds or key in zones:
+    if key in targets or key in speeds or key in zones or any(
+            key in t and t[key].line for t in tables.values()):
         reader.fail(line, f"{what}: {ident} is declared twice (RAPID names ignore case)")
     if value is None:
         reader.fail(line, f"{what}: no value (':= [...]')")
@@ -315,6 +337,12 @@ def _declare(reader, m, line, targets, speeds, zones):
     elif dtype == "jointtarget":
         _shape(reader, data, (6, 6), line, what)
         targets[key] = RapidTarget("jointtarget", ident, data, line)
+    elif dtype == "tooldata":
+        _tooldata(reader, data, line, what)
+        tables["tooldata"][key] = RapidTarget("tooldata", ident, data, line)
+    elif dtype == "loaddata":
+        _loaddata(reader, data, line, what)
+        tables["loaddata"][key] = RapidTarget("loaddata", ident, data, line)
     elif dtype == "speeddata":
         _shape(reader, [data], (4,), line, what)
         if not data[0] > 0:
@@ -326,7 +354,75 @@ def _declare(reader, m, line, targets, speeds, zones):
         zones[key] = (ident, data[0])
 
 
-def _instruction(reader, st, targets, speeds, zones, notes, inline):
+def _nums_ok(value, n):
+    return isinstance(value, list) and len(value) == n and all(
+        isinstance(v, float) for v in value)
+
+
+def _loaddata(reader, data, line, what):
+    """``[mass kg, [cog x, y, z] mm, [aom q1..q4], ix, iy, iz kg·m²]``."""
+    ok = (isinstance(data, list) and len(data) == 6 and isinstance(data[0], float)
+          and _nums_ok(data[1], 3) and _nums_ok(data[2], 4)
+          and all(isinstance(v, float) for v in data[3:]))
+    if not ok:
+        reader.fail(line, f"{what}: expected [mass, [cx,cy,cz], [q1,q2,q3,q4], ix, iy, iz]")
+    if not data[0] >= 0:
+        reader.fail(line, f"{what}: mass {data[0]:g} kg must be >= 0")
+
+
+def _tooldata(reader, data, line, what):
+    """``[robhold, [[x,y,z] mm, [q1..q4]], loaddata]``."""
+    ok = (isinstance(data, list) and len(data) == 3 and isinstance(data[0], bool)
+          and isinstance(data[1], list) and len(data[1]) == 2
+          and _nums_ok(data[1][0], 3) and _nums_ok(data[1][1], 4))
+    if not ok:
+        reader.fail(line, f"{what}: expected [robhold, [[x,y,z],[q1,q2,q3,q4]], "
+                    "[mass, [cx,cy,cz], [q1,q2,q3,q4], ix, iy, iz]]")
+    if not data[0]:
+        reader.fail(line, f"{what}: robhold FALSE (a stationary tool) is not yet supported")
+    _loaddata(reader, data[2], line, what + " tload")
+    q = np.asarray(data[1][1], float)
+    if abs(float(np.linalg.norm(q)) - 1.0) > QUAT_NORM_TOL:
+        reader.fail(line, f"{what}: tframe quaternion {data[1][1]} has norm "
+                    f"{float(np.linalg.norm(q)):.6g}; it must be 1 within {QUAT_NORM_TOL:g}")
+
+
+def _signal_instruction(reader, st, word, upper, args):
+    """SetDO sig, 1|0; Set sig; Reset sig; WaitDI sig, 1|0 \\MaxTime:=t."""
+    plain = [a for a in args if not a.startswith("\\")]
+    opts = [a for a in args if a.startswith("\\")]
+    name = {"SETDO": "SetDO", "SET": "Set", "RESET": "Reset", "WAITDI": "WaitDI"}[upper]
+    want = 1 if upper in ("SET", "RESET") else 2
+    if len(plain) != want or not re.fullmatch(_IDENT, plain[0]):
+        reader.fail(st.line, f"{word}: expected {name} signal" + (", 1|0" if want == 2 else "")
+                    + (" \\MaxTime:=s" if name == "WaitDI" else ""))
+    if want == 2:
+        if plain[1] not in ("0", "1"):
+            reader.fail(st.line, f"{name} {plain[0]}, {plain[1]}: the value must be 1 or 0")
+        value = plain[1] == "1"
+    else:
+        value = upper == "SET"
+    if upper != "WAITDI":
+        if opts:
+            reader.fail(st.line, f"{name}: the optional argument {opts[0]} is not yet supported")
+        return RapidMove("set_output", st.line, name, signal=plain[0], value=value)
+    timeout = None
+    for opt in opts:
+        m = re.fullmatch(r"\\MaxTime\s*:=\s*(\S+)", opt, re.IGNORECASE)
+        if not m:
+            reader.fail(st.line, f"WaitDI: the optional argument {opt} is not yet supported")
+        if not _NUMBER.fullmatch(m.group(1)) or not 0 <= float(m.group(1)) < math.inf:
+            reader.fail(st.line, f"WaitDI \\MaxTime:={m.group(1)}: expected a literal time "
+                        ">= 0 s")
+        timeout = float(m.group(1))
+    if timeout is None:
+        reader.fail(st.line, f"WaitDI {plain[0]}: without \\MaxTime the wait is unbounded; "
+                    "the verified cycle needs a bound (add \\MaxTime:=s)")
+    return RapidMove("wait_input", st.line, "WaitDI", signal=plain[0], value=value,
+                     wait_s=timeout)
+
+
+def _instruction(reader, st, targets, speeds, zones, notes, inline, tables):
     m = re.match(rf"^({_IDENT})\s*(.*)$", st.text, re.DOTALL)
     word = m.group(1) if m else st.text.split()[0]
     rest = m.group(2) if m else ""
@@ -335,14 +431,21 @@ def _instruction(reader, st, targets, speeds, zones, notes, inline):
         reader.fail(st.line, f"{upper}: control flow is not yet supported")
     if rest.startswith(":="):
         reader.fail(st.line, f"assignment to {word} is not yet supported")
-    if upper in ("SETDO", "RESET", "SETAO", "SETGO", "PULSEDO", "WAITDI"):
-        reader.fail(st.line, f"{word}: I/O is not yet supported (the program format has "
-                    "no I/O instruction yet)")
+    if upper in ("SETAO", "SETGO", "PULSEDO", "WAITDO", "WAITAI", "WAITGI", "WAITUNTIL"):
+        reader.fail(st.line, f"{word}: not yet supported (read: SetDO, Set, Reset, "
+                    "WaitDI \\MaxTime)")
     args = _split_args(rest)
     for a in args:
         call = re.match(rf"^\\?(?:{_IDENT}\s*:=\s*)?({_IDENT})\s*\(", a)
         if call:
             reader.fail(st.line, f"{word}: the function {call.group(1)}() is not yet supported")
+    if upper in ("SETDO", "SET", "RESET", "WAITDI"):
+        return _signal_instruction(reader, st, word, upper, args)
+    if upper == "GRIPLOAD":
+        if len(args) != 1 or args[0].lower() not in tables["loaddata"]:
+            reader.fail(st.line, f"GripLoad {rest}: expected GripLoad of a loaddata declared "
+                        "in this module (or load0)")
+        return RapidMove("payload", st.line, "GripLoad", load=args[0].lower())
     if upper == "WAITTIME":
         plain = [a for a in args if not a.startswith("\\")]
         extra = [a for a in args if a.startswith("\\") and a.upper() != "\\INPOS"]
@@ -354,7 +457,8 @@ def _instruction(reader, st, targets, speeds, zones, notes, inline):
         return RapidMove("wait", st.line, "WaitTime", wait_s=float(plain[0]))
     if upper not in ("MOVEJ", "MOVEL", "MOVEABSJ"):
         reader.fail(st.line, f"{word}: not yet supported (read: MoveJ, MoveL, MoveAbsJ, "
-                    "WaitTime; other instructions and procedure calls are refused)")
+                    "WaitTime, SetDO, Set, Reset, WaitDI, GripLoad; other instructions and "
+                    "procedure calls are refused)")
     rapid = {"MOVEJ": "MoveJ", "MOVEL": "MoveL", "MOVEABSJ": "MoveAbsJ"}[upper]
     plain = []
     for a in args:
@@ -368,7 +472,10 @@ def _instruction(reader, st, targets, speeds, zones, notes, inline):
     if len(plain) != 4:
         reader.fail(st.line, f"{rapid}: expected {rapid} target, speed, zone, tool "
                     f"(got {len(plain)} arguments)")
-    target, speed, zone, _tool = plain
+    target, speed, zone, tool = plain
+    if tool.lower() not in tables["tooldata"]:
+        reader.fail(st.line, f"{rapid}: unknown tooldata {tool!r} (not declared in this "
+                    "module nor tool0)")
     want = "jointtarget" if rapid == "MoveAbsJ" else "robtarget"
     if target.startswith("["):
         data = reader.aggregate(target, st.line, f"{rapid} {want}")
@@ -404,7 +511,7 @@ def _instruction(reader, st, targets, speeds, zones, notes, inline):
     if not stop:
         notes.append((zone, st.line))
     return RapidMove("movel" if rapid == "MoveL" else "movej", st.line, rapid, target=key,
-                     speed_mm_s=v_tcp, speed_name=speed_name, zone=zone)
+                     speed_mm_s=v_tcp, speed_name=speed_name, zone=zone, tool=tool.lower())
 
 
 def robtarget_pose(value):
@@ -414,5 +521,5 @@ def robtarget_pose(value):
     return p_BT, q / np.linalg.norm(q)
 
 
-__all__ = ["RapidModule", "RapidMove", "RapidTarget", "STANDARD_SPEEDS_MM_S",
+__all__ = ["LOAD0", "RapidModule", "RapidMove", "RapidTarget", "STANDARD_SPEEDS_MM_S", "TOOL0",
            "STANDARD_ZONES_MM", "parse_rapid", "robtarget_pose"]

@@ -4,15 +4,35 @@ robtargets (base frame B = ``wobj0``, mm, quaternion w, x, y, z) become world
 points ``xyz`` (m) and ``quat`` through the cell's X_WB; jointtargets become
 ``joints:`` in the robot's joint names and its controller convention (the
 values are the controller's, as crobots' ``joints:`` takes them). Moves keep
-their order; MoveJ/MoveAbsJ are ``movej``, MoveL ``movel``, WaitTime ``wait``.
+their order; MoveJ/MoveAbsJ are ``movej`` (speed 1.0: the joint limits; the
+speeddata in a comment and a note), MoveL ``movel`` with ``tcp_speed_mm_s``
+= the speeddata's v_tcp, WaitTime ``wait``.
+
+I/O: ``SetDO sig, 1|0``, ``Set sig`` and ``Reset sig`` are ``set_output``
+and ``WaitDI sig, 1|0 \\MaxTime:=t`` is ``wait_input`` (timeout t s) of the
+cell's output / input whose ``controller_name`` (else its name) is ``sig``.
+
+Tools and loads: a move's tool (``tool0`` = the flange, or a declared
+tooldata) is the cell's tool with that tframe (1e-6 m, 1e-6 rad: the
+robot's own tool is ``default``; ``tool0`` is it only when the robot has no
+tool); a change of tool is a ``tool:`` instruction before the move. A
+MoveAbsJ's joint target does not depend on the tool, so its ``tool0`` keeps
+the active tool (noted). ``GripLoad`` of a loaddata is ``payload:`` of the
+cell's payload of that mass (and cog, tool frame; 1e-6), ``load0`` is
+``payload: none``.
 """
 
 import numpy as np
 
 from crobots_drake.errors import ProgramError
+from crobots_drake.importers.equipment_match import (
+    cell_equipment, match_payload_mass, match_tool, signal_by_name)
 from crobots_drake.importers.program_text import (
     ImportedInstruction, ImportedPoint, ImportedProgram)
 from crobots_drake.importers.rapid import QUAT_NORM_TOL, UNUSED, parse_rapid, robtarget_pose
+from crobots_drake.workcell.equipment import DEFAULT_TOOL, NO_PAYLOAD
+
+MAX_TCP_SPEED_MM_S = 10000.0   # the program format's largest TCP speed
 
 
 def _world_point(target, X_WB, path):
@@ -64,11 +84,79 @@ def _joint_point(target, robot, path):
                                 f"(deg/mm) in {who}")
 
 
+def _tool_frame(tooldata):
+    """(R_FT (3, 3), p_FT (3,) m) of a tooldata's tframe (mm, quaternion w, x, y, z)."""
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RotationMatrix
+    p_mm, q = tooldata.value[1]
+    q = np.asarray(q, float)
+    R = RotationMatrix(Quaternion(q / np.linalg.norm(q))).matrix()
+    return R, np.asarray(p_mm, float) * 1e-3
+
+
+class _Mapper:
+    def __init__(self, module, path, cell, robot_model):
+        self.module, self.path = module, str(path)
+        self.equipment = cell_equipment(cell, robot_model)
+        self.cell = cell
+        self.tool, self.payload = DEFAULT_TOOL, NO_PAYLOAD
+        self.instructions, self.notes = [], list(module.notes)
+        self.kept = []   # MoveAbsJ lines whose tool0 kept the active tool
+
+    def add(self, fields, comment, line):
+        self.instructions.append(ImportedInstruction(fields, comment, line=line))
+
+    def tool_of(self, m):
+        tooldata = self.module.tools[m.tool]
+        R, p = _tool_frame(tooldata)
+        where = f"{self.path}:{m.line}"
+        try:
+            name = match_tool(self.equipment, R, p, where=where,
+                              what=f"{m.rapid} with tool {tooldata.name}")
+        except ProgramError:
+            if m.rapid == "MoveAbsJ" and m.tool == "tool0":
+                self.kept.append(m.line)
+                return
+            raise
+        if name != self.tool:
+            self.tool = name
+            self.add({"tool": name}, f"{m.rapid} line {m.line}: tool {tooldata.name}"
+                     + (f" (line {tooldata.line})" if tooldata.line else " (the flange)"),
+                     m.line)
+
+    def signal(self, m):
+        where = f"{self.path}:{m.line}"
+        if m.kind == "set_output":
+            name = signal_by_name(self.cell.config.outputs, m.signal, group="output",
+                                  where=where, what=f"{m.rapid} {m.signal}")
+            self.add({"set_output": {"name": name, "value": bool(m.value)}},
+                     f"{m.rapid} {m.signal}, line {m.line}", m.line)
+            return
+        name = signal_by_name(self.cell.config.inputs, m.signal, group="input",
+                              where=where, what=f"WaitDI {m.signal}")
+        self.add({"wait_input": {"name": name, "value": bool(m.value), "timeout": m.wait_s}},
+                 f"WaitDI {m.signal} \\MaxTime:={m.wait_s:g}, line {m.line} (s)", m.line)
+
+    def grip_load(self, m):
+        load = self.module.loads[m.load]
+        if m.load == "load0":
+            name = NO_PAYLOAD
+        else:
+            mass, cog_mm = load.value[0], load.value[1]
+            name = match_payload_mass(self.equipment, mass, where=f"{self.path}:{m.line}",
+                                      what=f"GripLoad {load.name} ({mass:g} kg)",
+                                      cog_T=np.asarray(cog_mm, float) * 1e-3)
+        if name != self.payload:
+            self.payload = name
+            self.add({"payload": name}, f"GripLoad {load.name}, line {m.line}", m.line)
+
+
 def rapid_program(text, *, path, cell):
     """The :class:`ImportedProgram` of a RAPID module for the work cell ``cell``."""
     from crobots_drake.workcell.scene import load_robot_model
     module = parse_rapid(text, path=path)
-    robot = load_robot_model(cell).robot
+    robot_model = load_robot_model(cell)
+    robot = robot_model.robot
     X_WB = cell.config.robot.X_WB.GetDeterministicValue()
     points, names = [], {}
     for key, target in module.targets.items():
@@ -79,34 +167,53 @@ def rapid_program(text, *, path, cell):
         else:
             fields, comment = _joint_point(target, robot, path)
         names[key] = target.name
-        points.append(ImportedPoint(target.name, fields, comment))
-    instructions, notes = [], list(module.notes)
-    tcp_speed = False
+        points.append(ImportedPoint(target.name, fields, comment, line=target.line))
+    mapper = _Mapper(module, path, cell, robot_model)
+    joint_speeds = []
     for m in module.moves:
         if m.kind == "wait":
-            instructions.append(ImportedInstruction(
-                {"wait": m.wait_s}, f"WaitTime, line {m.line} (s)"))
+            mapper.add({"wait": m.wait_s}, f"WaitTime, line {m.line} (s)", m.line)
             continue
-        tcp_speed = tcp_speed or m.kind == "movel"
-        instructions.append(ImportedInstruction(
-            {m.kind: names[m.target], "speed": 1.0},
-            f"{m.rapid} line {m.line}: speed {m.speed_name} = v_tcp {m.speed_mm_s:g} mm/s "
-            f"(not honoured: speed is a fraction of the joint limits), zone {m.zone}"))
-    if not instructions:
+        if m.kind in ("set_output", "wait_input"):
+            mapper.signal(m)
+            continue
+        if m.kind == "payload":
+            mapper.grip_load(m)
+            continue
+        mapper.tool_of(m)
+        said = f"{m.rapid} line {m.line}: speed {m.speed_name} = v_tcp {m.speed_mm_s:g} mm/s"
+        if m.kind == "movel":
+            if m.speed_mm_s > MAX_TCP_SPEED_MM_S:
+                raise ProgramError(f"{path}:{m.line}: MoveL speed {m.speed_name}: v_tcp "
+                                   f"{m.speed_mm_s:g} mm/s is beyond {MAX_TCP_SPEED_MM_S:g}")
+            mapper.add({"movel": names[m.target], "speed": 1.0,
+                        "tcp_speed_mm_s": float(m.speed_mm_s)},
+                       f"{said} -> tcp_speed_mm_s, zone {m.zone}", m.line)
+        else:
+            joint_speeds.append(m.line)
+            mapper.add({m.kind: names[m.target], "speed": 1.0},
+                       f"{said} (a joint move: speed 1.0, the joint limits), zone {m.zone}",
+                       m.line)
+    if not mapper.instructions:
         raise ProgramError(f"{path}: PROC main() has no instruction")
-    if any(m.kind != "wait" for m in module.moves):
-        notes.append(f"{path}: RAPID speeds (v_tcp, mm/s) are not yet honoured: every move "
-                     "is written with speed 1.0 (the joint limits), the RAPID speed in a "
-                     "comment" + ("; MoveL TCP speeds included" if tcp_speed else ""))
+    notes = mapper.notes
+    if joint_speeds:
+        notes.append(f"{path}: MoveJ/MoveAbsJ speeds (v_tcp, mm/s) are not a joint speed: "
+                     "those moves are written with speed 1.0 (the joint limits), the RAPID "
+                     f"speed in a comment, line{'s' if len(joint_speeds) > 1 else ''} "
+                     f"{', '.join(map(str, joint_speeds))}")
+    if mapper.kept:
+        notes.append(f"{path}: MoveAbsJ with tool0 kept the active tool (a joint target does "
+                     f"not depend on the tool), lines {', '.join(map(str, mapper.kept))}")
     frame = cell.config.robot.X_WB.GetDeterministicValue()
     header = [f"Imported by crobots from the RAPID module {module.name} ({path}).",
               "robtargets (wobj0 = the robot base frame, mm) are here in the world frame W "
               f"(m) through the cell's X_WB (translation "
               f"{[round(float(v), 9) for v in frame.translation()]} m);",
               "jointtargets are the controller's axis values (deg/mm) by the robot's joint "
-              "names."]
+              "names; MoveL v_tcp (mm/s) is tcp_speed_mm_s."]
     return ImportedProgram(name=module.name or "rapid", header=header, points=points,
-                           instructions=instructions, notes=notes)
+                           instructions=mapper.instructions, notes=notes)
 
 
 __all__ = ["rapid_program"]

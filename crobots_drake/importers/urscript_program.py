@@ -126,7 +126,7 @@ class _Mapper:
 
     def move(self, step):
         name = self.point(step.target)
-        a, v, r = step.args["a"], step.args["v"], step.args["r"]
+        v, r = step.args["v"], step.args["r"]
         given = ", ".join(f"{k}={step.args[k]:g}" for k in ("a", "v", "r") if k in step.given)
         defaults = [k for k in ("a", "v") if k not in step.given]
         said = (f"{step.call} line {step.line}" + (f": {given}" if given else "")
