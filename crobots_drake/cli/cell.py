@@ -212,7 +212,9 @@ def register(sub):
     p.add_argument("workcell", metavar="WORKCELL", nargs="?", default=None,
                    help="work cell folder or its workcell.yaml (default: the demo cell)")
     p.add_argument("program", metavar="PROGRAM", nargs="?", default=None,
-                   help="program.yaml or a teach file (default: the cell's program.yaml)")
+                   help="program.yaml, a teach file or a controller program (.mod, "
+                        ".script, ...) imported for the cell (default: the cell's "
+                        "program.yaml)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="report folder (default crobots-report/<cell>)")
     p.add_argument("--all", metavar="FOLDER", default=None,

@@ -1,0 +1,327 @@
+"""``crobots import`` of Universal Robots URScript (crobots_drake.importers.urscript).
+
+References, independent of the importer:
+- a hand-written program in URSim's style (comments, odd spacing, named poses
+  and speeds, keyword and positional arguments, d2r(), a statement over two
+  lines, textmsg) for a UR5e on a stand whose base is turned 90 deg about z:
+  its poses mapped to the world by hand, p_W = R_WB p_B + t with R_WB
+  written out and the rotation vector through Rodrigues' formula;
+- the rotation vector's matrix against Drake's AngleAxis / RotationMatrix
+  and against Rodrigues' closed form;
+- the resolved program's TCP poses: Drake's own ``tcp`` frame of the cell's
+  plant at the IK solutions crobots found, against the script's poses;
+- the speeds by hand: movel v m/s × 1000, movej v / (180 deg/s) (UR5e);
+- a copy of the program with the pick pose 140 mm lower: the tool enters the
+  table (exit 1);
+- the tools, payloads and signals of the cell matched by value, by hand.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import assert_one_line_error, crobots, drake_tcp_W
+from crobots_drake.errors import ProgramError
+from crobots_drake.importers import import_program
+from crobots_drake.importers.urscript import parse_urscript
+
+# A UR5e on a 0.8 m stand, its base turned 90 deg about z; a table in reach
+# (UR's arm points along the base's -x at j1 = 0: the world's -y here).
+CELL = """name: ur5e_table
+robot:
+  model: ur5e
+  X_WB: {translation: [0, 0, 0.8], rotation: !Rpy {deg: [0, 0, 90]}}
+  tool: {p_WristTcp: [0, 0, 0.12], mass: 0.8, radius: 0.03}
+  mounted_on: [stand]
+obstacles:
+  - name: stand
+    box: {size: [0.2, 0.2, 0.8]}
+    X_WO: {translation: [0, 0, 0.4]}
+  - name: table                 # top at z = 0.60 m
+    box: {size: [0.8, 0.4, 0.05]}
+    X_WO: {translation: [0, -0.5, 0.575]}
+home: {j1_deg: 0, j2_deg: -90, j3_deg: 90, j4_deg: -90, j5_deg: -90, j6_deg: 0}
+tools:
+  camera: {p_WristTcp: [0.01, 0, 0.2], rpy_deg: [0, 0, 90], mass: 0.6, p_com: [0, 0, 0.05]}
+payloads:
+  part: {mass: 1.5, p_com: [0, 0, 0.03]}
+outputs:
+  gripper_close: {number: 1}
+  blow_off: {number: 4}
+inputs:
+  part_present: {number: 3}
+"""
+
+HAND_SCRIPT = """# Pick and place on the UR5e -- written by hand for URSim (not by crobots)
+def pick_place():
+  # ---- taught poses: base frame, m and rotation vector (rad) ----
+  global home_q = [0, d2r(-90), d2r(90), -1.5707963267948966, -pi/2, 0]
+  above_pick = p[-0.45, -0.15, 0.0, 0, 3.14159265358979, 0]
+  pick       = p[-0.45,-0.15,-0.12,  0,3.14159265358979,0]   # 80 mm above the table
+  above_place = p[ -0.40, 0.20, 0.05,
+                   1.2, 2.9, 0.0 ]
+  v_slow = 0.05        # m/s on the last 120 mm
+  t_grip = 0.3
+  set_tcp(p[0, 0, 0.12, 0, 0, 0])     # the gripper (the cell's own tool)
+  set_payload(0.8)                    # the gripper alone
+  movej(home_q, a=1.2, v=1.05)
+  movej(above_pick, 1.2, 0.8)
+  movel(pick, a=0.5, v=v_slow)
+  # crobots: wait_input part_present = 1, timeout 2.0 s
+  while (get_digital_in(3) == False):
+    sync()
+  end
+  set_digital_out(1, True)     # close the gripper
+  sleep(t_grip)
+  movel(above_pick, v=0.25, a=1.2, r=0.02)
+  textmsg("picked")
+  movej(above_place, v=d2r(90))
+  set_standard_digital_out(1,False)
+  movej([0, d2r(-90), d2r(90), d2r(-90), d2r(-90), 0])
+end
+pick_place()
+"""
+POSES_B = {"above_pick": [-0.45, -0.15, 0.0, 0, 3.14159265358979, 0],
+           "pick": [-0.45, -0.15, -0.12, 0, 3.14159265358979, 0],
+           "above_place": [-0.40, 0.20, 0.05, 1.2, 2.9, 0.0]}
+R_WB = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])   # Rz(90 deg)
+p_WB = np.array([0.0, 0.0, 0.8])
+UR5E_SPEED = math.radians(180.0)   # every UR5e joint: 180 deg/s
+
+
+def rodrigues(r):
+    """R = I + sin θ K + (1 - cos θ) K² of the rotation vector r = θ k."""
+    r = np.asarray(r, float)
+    theta = np.linalg.norm(r)
+    if theta == 0:
+        return np.eye(3)
+    k = r / theta
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(theta) * K + (1 - math.cos(theta)) * K @ K
+
+
+def quat_matrix(w, x, y, z):
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+@pytest.fixture(scope="module")
+def ur_cell(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("ur5e_table")
+    (folder / "workcell.yaml").write_text(CELL)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def ur_scene(ur_cell):
+    from crobots_drake.workcell.config import load_workcell
+    from crobots_drake.workcell.scene import MakeScene
+    return MakeScene(workcell=load_workcell(ur_cell))
+
+
+def _write(folder, text, name="prog.script"):
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def test_rotation_vector_is_drakes_angle_axis():
+    """rotation_vector_matrix(θ k) is Drake's RotationMatrix(AngleAxis(θ, k)) and
+    Rodrigues' formula, for seeded random vectors with θ in (0, π] and θ = 0."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RotationMatrix
+    from crobots_drake.importers.urscript_program import rotation_vector_matrix
+    rng = np.random.default_rng(15)
+    for _ in range(20):
+        k = rng.normal(size=3)
+        k /= np.linalg.norm(k)
+        theta = rng.uniform(1e-3, math.pi)
+        R = rotation_vector_matrix(theta * k)
+        np.testing.assert_allclose(R, RotationMatrix(AngleAxis(theta, k)).matrix(), atol=1e-14)
+        np.testing.assert_allclose(R, rodrigues(theta * k), atol=1e-14)
+    np.testing.assert_array_equal(rotation_vector_matrix([0, 0, 0]), np.eye(3))
+
+
+def test_hand_script_maps_to_the_world_by_hand(ur_cell):
+    """Poses: xyz = R_WB p_B + t, R_WT = R_WB R(r); joints in rad by j1..j6;
+    speeds by hand; I/O, waits and the tool/payload that need no instruction."""
+    text, notes = import_program(path=_write(ur_cell, HAND_SCRIPT), workcell=ur_cell)
+    program = yaml.safe_load(text)
+    assert program["name"] == "pick_place"
+    for name, pose in POSES_B.items():
+        point = program["points"][name]
+        np.testing.assert_allclose(point["xyz"], R_WB @ np.array(pose[:3]) + p_WB, atol=1e-12)
+        np.testing.assert_allclose(quat_matrix(*point["quat"]), R_WB @ rodrigues(pose[3:]),
+                                   atol=1e-12)
+    assert program["points"]["home_q"] == {"joints": {
+        "j1_rad": 0.0, "j2_rad": -math.pi / 2, "j3_rad": math.pi / 2,
+        "j4_rad": -math.pi / 2, "j5_rad": -math.pi / 2, "j6_rad": 0.0}}
+    ins = program["instructions"]
+    assert [next(iter(i)) for i in ins] == [
+        "movej", "movej", "movel", "wait_input", "set_output", "wait", "movel", "movej",
+        "set_output", "movej"]
+    assert ins[0]["speed"] == pytest.approx(1.05 / UR5E_SPEED, abs=1e-12)
+    assert ins[1]["speed"] == pytest.approx(0.8 / UR5E_SPEED, abs=1e-12)
+    assert ins[7]["speed"] == pytest.approx(0.5, abs=1e-12)            # d2r(90) of 180 deg/s
+    assert ins[9]["speed"] == pytest.approx(1.05 / UR5E_SPEED, abs=1e-12)   # the default v
+    assert (ins[2]["tcp_speed_mm_s"], ins[6]["tcp_speed_mm_s"]) == (50.0, 250.0)
+    assert ins[2]["speed"] == 1.0
+    assert ins[3]["wait_input"] == {"name": "part_present", "value": True, "timeout": 2.0}
+    assert ins[4]["set_output"] == {"name": "gripper_close", "value": True}
+    assert ins[8]["set_output"] == {"name": "gripper_close", "value": False}
+    assert ins[5]["wait"] == 0.3
+    assert any("textmsg() ignored" in n and "line 23" in n for n in notes)
+    assert any("blend radius r > 0 treated as a stop" in n and "line 22" in n for n in notes)
+    assert any("accelerations a= are not honoured" in n for n in notes)
+
+
+def test_hand_script_checks_and_reaches_its_poses(tmp_path, ur_cell, ur_scene):
+    """`crobots import` then `crobots check`: exit 0; every resolved TCP pose (Drake's
+    tcp frame of the plant) is the script's pose through X_WB."""
+    from crobots_drake.program import load_program, resolve_program
+    src = _write(tmp_path, HAND_SCRIPT)
+    out = tmp_path / "program.yaml"
+    proc = crobots("import", src, "--cell", ur_cell, "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    check = crobots("check", ur_cell, out)
+    assert check.returncode == 0, check.stdout + check.stderr
+    program = resolve_program(program=load_program(out), scene=ur_scene)
+    moves = {ins.target: ins for ins in program.instructions if ins.is_move}
+    for name, pose in POSES_B.items():
+        R, p = drake_tcp_W(ur_scene, moves[name].q)
+        np.testing.assert_allclose(p, R_WB @ np.array(pose[:3]) + p_WB, atol=1e-6)
+        np.testing.assert_allclose(R, R_WB @ rodrigues(pose[3:]), atol=1e-6)
+    np.testing.assert_allclose(moves["home_q"].q, [0, -math.pi / 2, math.pi / 2, -math.pi / 2,
+                                                   -math.pi / 2, 0], atol=1e-15)
+
+
+def test_a_pick_too_low_collides(tmp_path, ur_cell):
+    """The pick pose 140 mm lower (TCP 60 mm inside the table top): exit 1, the
+    tool against the table, in the movel to pick; checked straight from the .script."""
+    low = HAND_SCRIPT.replace("pick       = p[-0.45,-0.15,-0.12,", "pick       = p[-0.45,-0.15,-0.26,")
+    assert low != HAND_SCRIPT
+    check = crobots("check", ur_cell, _write(tmp_path, low))
+    assert check.returncode == 1, check.stdout + check.stderr
+    assert "FAILED" in check.stdout and "movel pick" in check.stdout
+    assert "table" in check.stdout
+
+
+TOOL_SCRIPT = """def tools():
+  a = p[-0.45, -0.15, 0.0, 0, 3.14159265358979, 0]
+  movej(a)
+  set_tcp(p[0.01, 0, 0.2, 0, 0, 1.5707963267948966])   # the camera
+  set_payload(2.1, COG)                                 # camera 0.6 kg + part 1.5 kg
+  movel(a)
+  set_payload(0.6)                                      # the camera alone
+  set_tcp(p[0, 0, 0.12, 0, 0, 0])                       # back to the gripper
+  set_payload(1.5, [0, 0, 0.15])                        # the part alone: on the gripper
+  set_payload(0)
+end
+"""
+
+
+def test_tools_and_payloads_by_value(ur_cell):
+    """set_tcp -> tool: camera (p [10, 0, 200] mm, Rz(90 deg)) and back to default;
+    set_payload: tool + part = 2.1 kg with the combined cog in the flange frame (the
+    camera's 0.6 kg at its p_com (0, 0, 0.05), the part's 1.5 kg at its TCP-frame
+    p_com (0, 0, 0.03) on the camera's TCP: (0.01, 0, 0.23)) is part; the camera's
+    0.6 kg is none; 1.5 kg alone at (0, 0, 0.12 + 0.03) on the gripper is part (noted);
+    0 is none; each change once."""
+    cog = (0.6 * np.array([0, 0, 0.05]) + 1.5 * np.array([0.01, 0, 0.23])) / 2.1
+    listed = "[" + ", ".join(repr(float(c)) for c in cog) + "]"
+    text, notes = import_program(
+        path=_write(ur_cell, TOOL_SCRIPT.replace("COG", listed)), workcell=ur_cell)
+    ins = yaml.safe_load(text)["instructions"]
+    assert ins == [{"movej": "a", "speed": pytest.approx(1.05 / UR5E_SPEED)},
+                   {"tool": "camera"}, {"payload": "part"},
+                   {"movel": "a", "speed": 1.0, "tcp_speed_mm_s": 250.0},
+                   {"payload": "none"}, {"tool": "default"}, {"payload": "part"},
+                   {"payload": "none"}]
+    assert any("part's mass alone" in n and ":9:" in n for n in notes)
+    # The cog of the combined load must be the camera's and the part's.
+    with pytest.raises(ProgramError, match=r"prog\.script:5: set_payload\(2\.1, \[0, 0, "
+                       r"0\.2\]\): centre of gravity \[0, 0, 0\.2\] m"):
+        import_program(path=_write(ur_cell, TOOL_SCRIPT.replace("COG", "[0, 0, 0.2]")),
+                       workcell=ur_cell)
+
+
+@pytest.mark.parametrize("line, construct", [
+    ("  set_tcp(p[0, 0, 0.15, 0, 0, 0])\n", "set_tcp(p[0, 0, 0.15, 0, 0, 0]): no tool of the "
+     "cell has this TCP frame (p [0, 0, 150] mm"),
+    ("  set_payload(3.0)\n", "set_payload(3): no payload of the cell has mass 3 kg"),
+    ("  set_digital_out(2, True)\n", "set_digital_out(2, True): no output of the cell is "
+     "number 2"),
+    ("  # crobots: wait_input part_present = 1, timeout 1 s\n"
+     "  while get_digital_in(5) == False:\n    sync()\n  end\n",
+     "the loop tests input 5, but the cell's part_present is number 3"),
+    ("  movej([0, 0, 0, 0, 0])\n", "joint list line3 has 5 values, the robot has 6 joints"),
+])
+def test_cell_refusals_name_file_line_and_value(ur_cell, line, construct):
+    text = "def m():\n  a = p[-0.45, -0.15, 0.0, 0, 3.14159265358979, 0]\n" + line + \
+        "  movej(a)\nend\n"
+    with pytest.raises(ProgramError) as e:
+        import_program(path=_write(ur_cell, text), workcell=ur_cell)
+    assert "prog.script:3: " in str(e.value) and construct in str(e.value), str(e.value)
+
+
+def _prog(body):
+    return "def m():\n  a = p[-0.45, -0.15, 0.0, 0, 3.14, 0]\n" + body + "end\n"
+
+
+@pytest.mark.parametrize("text, line, construct", [
+    (_prog("  while True:\n    movej(a)\n  end\n"), 3, "while: control flow"),
+    (_prog("  if get_digital_in(1):\n    movej(a)\n  end\n"), 3, "if: control flow"),
+    (_prog("  movec(a, a)\n"), 3, "movec(): not yet supported"),
+    (_prog("  movep(a, a=1.2, v=0.25, r=0.01)\n"), 3, "movep(): not yet supported"),
+    (_prog("  movel(pose_trans(a, p[0, 0, 0.1, 0, 0, 0]))\n"), 3,
+     "the function pose_trans() is not yet supported"),
+    (_prog("  movej(get_inverse_kin(a))\n"), 3, "the function get_inverse_kin()"),
+    (_prog("  movej(a, t=2)\n"), 3, "t=2: a move time is not yet supported"),
+    (_prog("  movej(a, b=2)\n"), 3, "the argument b= is not yet supported"),
+    (_prog("  movej(b)\n"), 3, "unknown pose or joint list 'b'"),
+    (_prog("  a = p[0, 0, 0, 0, 0, 0]\n"), 3, "a is assigned twice"),
+    (_prog("  movel(p[0, 0, 0.1])\n"), 3, "has 6 values, got 3"),
+    (_prog("  popup(\"go?\", blocking=True)\n"), 3, "blocking popup"),
+    (_prog("  set_digital_out(1, 1)\n"), 3, "must be True or False"),
+    (_prog("  # crobots: wait_input part_present = 1, timeout 2.0 s\n  sleep(1)\n"), 3,
+     "must be followed by its while loop"),
+    (_prog("  thread t():\n"), 3, "thread: control flow"),
+    (_prog("  x = get_actual_tcp_pose()\n"), 3, "the function get_actual_tcp_pose()"),
+    (_prog("  movej(a\n"), 3, "unclosed bracket"),
+    (_prog("") + "def second():\n  movej(a)\nend\n", 4, "def second: a second function"),
+    (_prog("") + "movej(a)\n", 4, "statements after the program's end"),
+    ("def m():\n  movej([0, 0, 0, 0, 0, 0])\n", 2, "def m: no end"),
+    ("movej([0, 0, 0, 0, 0, 0])\ndef m():\n  sleep(1)\nend\n", 1,
+     "statements outside the program's def"),
+])
+def test_refusals_name_file_line_and_construct(text, line, construct):
+    with pytest.raises(ProgramError) as e:
+        parse_urscript(text, path="x.script")
+    assert str(e.value).startswith(f"x.script:{line}: "), str(e.value)
+    assert construct in str(e.value), str(e.value)
+
+
+def test_a_top_level_script_without_def(ur_cell):
+    """Statements at the top level are the program, named after the file."""
+    text, _ = import_program(path=_write(ur_cell, "movej([0, -1.5, 1.5, -1.5, -1.5, 0])\n"
+                                         "sleep(0.5)\n", "plain.urscript"), workcell=ur_cell)
+    program = yaml.safe_load(text)
+    assert program["name"] == "plain"
+    assert [next(iter(i)) for i in program["instructions"]] == ["movej", "wait"]
+
+
+def test_refusal_writes_nothing_and_keeps_the_old_file(tmp_path, ur_cell):
+    src = _write(tmp_path, _prog("  movec(a, a)\n"))
+    out = tmp_path / "program.yaml"
+    out.write_text("old program\n")
+    proc = crobots("import", src, "--cell", ur_cell, "-o", out)
+    err = assert_one_line_error(proc, 2)
+    assert f"{src}:3: movec()" in err
+    assert out.read_text() == "old program\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["prog.script", "program.yaml"]
+    check = crobots("check", ur_cell, src)
+    assert f"{src}:3: movec()" in assert_one_line_error(check, 2)
