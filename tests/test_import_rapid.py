@@ -13,6 +13,7 @@ References, independent of the importer:
   program's resolved targets (1e-6 rad) and waits.
 """
 
+import json
 import math
 
 import numpy as np
@@ -315,3 +316,135 @@ def test_a_four_axis_scara_reads_a_prismatic_axis_in_mm(tmp_path):
         "shoulder_deg": 10.0, "elbow_deg": 90.0, "quill_mm": 50.0, "tool_roll_deg": -30.0}
     with pytest.raises(ProgramError, match=r"prog\.mod:2: jointtarget j: axes 5\.\.6 .* 4 joints"):
         import_program(path=_write(tmp_path, module("10,90,50,-30,5,0")), workcell=cell)
+
+
+# -- I/O, tools and loads -----------------------------------------------------
+EQUIPMENT = """tools:
+  scanner: {p_WristTcp: [0.05, 0, 0.2], rpy_deg: [0, 90, 0], mass: 1.0}
+payloads:
+  coupon: {mass: 0.8, p_com: [0, 0, 0.02]}
+outputs:
+  arc_on: {number: 2, controller_name: doArcOn}
+  gas: {number: 3}
+inputs:
+  arc_ok: {number: 1, controller_name: diArcEst}
+"""
+
+# A weld with I/O, by hand: the arc started by a named output, its
+# establishment waited for at most 1.5 s, the torch as a tooldata.
+IO_MODULE = """MODULE WeldIO
+  ! Arc weld with gas and arc I/O -- written by hand
+  PERS tooldata tTorch := [TRUE,[[0,0,300],[1,0,0,0]],[2,[0,0,150],[1,0,0,0],0,0,0]];
+  CONST speeddata vSeam := [ 15, 500, 5000, 1000 ];   ! mm/s along the seam
+  CONST jointtarget jHome:=[[0,0,60,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pApproach:=[[900,-150,1000],[0.382683,0,0.92388,0],[-1,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pSeamStart:=[[1083,-150,772],[0.382683,0,0.92388,0],[-1,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pSeamEnd:=[[1083,150,772],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pRetract:=[[900,150,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  PROC main()
+    MoveAbsJ jHome\\NoEOffs, v1000, fine, tool0;
+    MoveJ pApproach, v500, fine, tTorch;
+    MoveL pSeamStart, v100, fine, tTorch;
+    Set gas;
+    SetDO doArcOn, 1;                      ! strike the arc
+    WaitDI diArcEst, 1 \\MaxTime:=1.5;
+    MoveL pSeamEnd, vSeam, fine, tTorch;
+    SetDO doArcOn,0;
+    Reset gas;
+    MoveL pRetract, v200, fine, tTorch;
+    MoveAbsJ jHome, v1000, fine, tool0;
+  ENDPROC
+ENDMODULE
+"""
+
+
+@pytest.fixture
+def io_cell(make_cell):
+    folder = make_cell("irb2400_weld")
+    path = folder / "workcell.yaml"
+    path.write_text(path.read_text() + EQUIPMENT)
+    return folder
+
+
+def test_io_module_imports_and_checks(tmp_path, io_cell):
+    """Set/SetDO/Reset by controller name (else the cell's name), WaitDI \\MaxTime as a
+    wait_input of 1.5 s (timed as 1.5 s), the named speeddata as the seam's TCP speed,
+    tTorch = the cell's own torch (no tool instruction); `crobots check` exit 0."""
+    proc, src, out = _import(tmp_path, IO_MODULE, io_cell)
+    assert proc.returncode == 0, proc.stderr
+    ins = yaml.safe_load(out.read_text())["instructions"]
+    assert ins == [
+        {"movej": "jHome", "speed": 1.0}, {"movej": "pApproach", "speed": 1.0},
+        {"movel": "pSeamStart", "speed": 1.0, "tcp_speed_mm_s": 100.0},
+        {"set_output": {"name": "gas", "value": True}},
+        {"set_output": {"name": "arc_on", "value": True}},
+        {"wait_input": {"name": "arc_ok", "value": True, "timeout": 1.5}},
+        {"movel": "pSeamEnd", "speed": 1.0, "tcp_speed_mm_s": 15.0},
+        {"set_output": {"name": "arc_on", "value": False}},
+        {"set_output": {"name": "gas", "value": False}},
+        {"movel": "pRetract", "speed": 1.0, "tcp_speed_mm_s": 200.0},
+        {"movej": "jHome", "speed": 1.0}]
+    check = crobots("check", io_cell, out, "--json")
+    assert check.returncode == 0, check.stdout + check.stderr
+    report = json.loads(check.stdout)
+    assert report["ok"]
+    wait = report["instructions"][5]
+    assert wait["label"].startswith("5: wait_input arc_ok")
+    assert wait["duration"] == pytest.approx(1.5, abs=1e-12)
+
+
+TOOL_MODULE = """MODULE Tools
+  PERS tooldata tTorch:=[TRUE,[[0,0,300],[1,0,0,0]],[2,[0,0,150],[1,0,0,0],0,0,0]];
+  PERS tooldata tScanner:=[TRUE,[[50,0,200],[0.70710678118654757,0,0.70710678118654757,0]],
+                           [1,[0,0,100],[1,0,0,0],0,0,0]];
+  TASK PERS loaddata lCoupon:=[0.8,[0,0,20],[1,0,0,0],0,0,0];
+  CONST jointtarget j0:=[[0,0,60,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget p1:=[[900,0,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  PROC main()
+    MoveJ p1, v500, fine, tScanner;
+    GripLoad lCoupon;
+    MoveL p1, v100, fine, tScanner;
+    GripLoad load0;
+    MoveL p1, v100, fine, tTorch;
+    MoveAbsJ j0, v100, fine, tool0;
+  ENDPROC
+ENDMODULE
+"""
+
+
+def test_tool_and_load_changes(tmp_path, io_cell):
+    """tScanner's tframe (50, 0, 200) mm, Ry(90 deg) is the cell's scanner: a tool:
+    before the move; GripLoad of 0.8 kg at (0, 0, 20) mm is coupon, load0 none;
+    tTorch returns to the robot's own torch (default); MoveAbsJ's tool0 keeps it."""
+    text, notes = import_program(path=_write(tmp_path, TOOL_MODULE), workcell=io_cell)
+    ins = yaml.safe_load(text)["instructions"]
+    assert ins == [{"tool": "scanner"}, {"movej": "p1", "speed": 1.0},
+                   {"payload": "coupon"},
+                   {"movel": "p1", "speed": 1.0, "tcp_speed_mm_s": 100.0},
+                   {"payload": "none"}, {"tool": "default"},
+                   {"movel": "p1", "speed": 1.0, "tcp_speed_mm_s": 100.0},
+                   {"movej": "j0", "speed": 1.0}]
+    assert any("MoveAbsJ with tool0 kept the active tool" in n and "14" in n for n in notes)
+
+
+@pytest.mark.parametrize("body, decl, construct", [
+    ("    MoveL p1, v100, fine, tool0;\n", "",
+     "MoveL with tool tool0: no tool of the cell has this TCP frame (p [0, 0, 0] mm"),
+    ("    MoveL p1, v100, fine, tGun;\n",
+     "  PERS tooldata tGun:=[TRUE,[[0,0,250],[1,0,0,0]],[2,[0,0,1],[1,0,0,0],0,0,0]];\n",
+     "MoveL with tool tGun: no tool of the cell has this TCP frame (p [0, 0, 250] mm"),
+    ("    SetDO doGripper, 1;\n", "", "SetDO doGripper: no output of the cell is 'doGripper'"),
+    ("    Set arc_on;\n", "", "Set arc_on: no output of the cell is 'arc_on'"),
+    ("    WaitDI diPart, 1\\MaxTime:=2;\n", "", "WaitDI diPart: no input of the cell is"),
+    ("    GripLoad lBig;\n", "  PERS loaddata lBig:=[5,[0,0,20],[1,0,0,0],0,0,0];\n",
+     "GripLoad lBig (5 kg): no payload of the cell has mass 5 kg"),
+    ("    GripLoad lOff;\n", "  PERS loaddata lOff:=[0.8,[0,0,50],[1,0,0,0],0,0,0];\n",
+     "centre of gravity [0, 0, 50] mm (TCP frame) is not the payload's"),
+])
+def test_cell_refusals_name_the_value(tmp_path, io_cell, body, decl, construct):
+    """A tool, signal or load the cell does not have is refused, naming it (line 5 or 6)."""
+    text = _main(body, P1 + TORCH + decl)
+    with pytest.raises(ProgramError) as e:
+        import_program(path=_write(tmp_path, text), workcell=io_cell)
+    line = 6 if decl else 5
+    assert f"prog.mod:{line}: " in str(e.value) and construct in str(e.value), str(e.value)
