@@ -69,9 +69,10 @@ def pick_place():
   movej(home_q, a=1.2, v=1.05)
   movej(above_pick, 1.2, 0.8)
   movel(pick, a=0.5, v=v_slow)
-  # crobots: wait_input part_present = 1, timeout 2.0 s
-  while (get_digital_in(3) == False):
+  t_part = 0                   # wait for the part, 2 s at most
+  while (get_digital_in(3) == False) and (t_part < 2.0):
     sync()
+    t_part = t_part + get_steptime()
   end
   set_digital_out(1, True)     # close the gripper
   sleep(t_grip)
@@ -174,8 +175,8 @@ def test_hand_script_maps_to_the_world_by_hand(ur_cell):
     assert ins[4]["set_output"] == {"name": "gripper_close", "value": True}
     assert ins[8]["set_output"] == {"name": "gripper_close", "value": False}
     assert ins[5]["wait"] == 0.3
-    assert any("textmsg() ignored" in n and "line 23" in n for n in notes)
-    assert any("blend radius r > 0 treated as a stop" in n and "line 22" in n for n in notes)
+    assert any("textmsg() ignored" in n and "line 24" in n for n in notes)
+    assert any("blend radius r > 0 treated as a stop" in n and "line 23" in n for n in notes)
     assert any("accelerations a= are not honoured" in n for n in notes)
 
 
@@ -255,9 +256,8 @@ def test_tools_and_payloads_by_value(ur_cell):
     ("  set_payload(3.0)\n", "set_payload(3): no payload of the cell has mass 3 kg"),
     ("  set_digital_out(2, True)\n", "set_digital_out(2, True): no output of the cell is "
      "number 2"),
-    ("  # crobots: wait_input part_present = 1, timeout 1 s\n"
-     "  while get_digital_in(5) == False:\n    sync()\n  end\n",
-     "the loop tests input 5, but the cell's part_present is number 3"),
+    ("  t = 0.0\n  while get_digital_in(5) != True and t < 1.0:\n    sync()\n"
+     "    t = t + get_steptime()\n  end\n", "no input of the cell is number 5"),
     ("  movej([0, 0, 0, 0, 0])\n", "joint list line3 has 5 values, the robot has 6 joints"),
 ])
 def test_cell_refusals_name_file_line_and_value(ur_cell, line, construct):
@@ -287,8 +287,12 @@ def _prog(body):
     (_prog("  movel(p[0, 0, 0.1])\n"), 3, "has 6 values, got 3"),
     (_prog("  popup(\"go?\", blocking=True)\n"), 3, "blocking popup"),
     (_prog("  set_digital_out(1, 1)\n"), 3, "must be True or False"),
-    (_prog("  # crobots: wait_input part_present = 1, timeout 2.0 s\n  sleep(1)\n"), 3,
-     "must be followed by its while loop"),
+    (_prog("  t = 0.0\n  while get_digital_in(3) != True:\n    sync()\n"
+           "    t = t + get_steptime()\n  end\n"), 4, "while: not crobots' bounded wait"),
+    (_prog("  t = 0.0\n  while get_digital_in(3) != True and t < 2:\n    sleep(0.1)\n"
+           "    t = t + 0.1\n  end\n"), 4, "while: not crobots' bounded wait"),
+    (_prog("  while get_digital_in(3) != True:\n    sync()\n  end\n"), 3,
+     "while: control flow"),
     (_prog("  thread t():\n"), 3, "thread: control flow"),
     (_prog("  x = get_actual_tcp_pose()\n"), 3, "the function get_actual_tcp_pose()"),
     (_prog("  movej(a\n"), 3, "unclosed bracket"),
@@ -303,6 +307,21 @@ def test_refusals_name_file_line_and_construct(text, line, construct):
         parse_urscript(text, path="x.script")
     assert str(e.value).startswith(f"x.script:{line}: "), str(e.value)
     assert construct in str(e.value), str(e.value)
+
+
+def test_the_exported_wait_form_twice(ur_cell):
+    """The export's five-statement wait, twice with one counter (the counter is not a
+    program variable), for True (!= True) and for False (!= False)."""
+    wait = ("  crb_t = 0.0\n  while get_digital_in(3) != {v} and crb_t < {t}:\n    sync()\n"
+            "    crb_t = crb_t + get_steptime()\n  end\n")
+    text = ("def m():\n  movej([0, -1.5, 1.5, -1.5, -1.5, 0])\n" + wait.format(v="True", t=2.5)
+            + "  sleep(0.1)\n" + wait.format(v="False", t=0.75) + "end\n")
+    program, _ = import_program(path=_write(ur_cell, text), workcell=ur_cell)
+    ins = yaml.safe_load(program)["instructions"]
+    assert ins[1:] == [{"wait_input": {"name": "part_present", "value": True, "timeout": 2.5}},
+                       {"wait": 0.1},
+                       {"wait_input": {"name": "part_present", "value": False,
+                                       "timeout": 0.75}}]
 
 
 def test_a_top_level_script_without_def(ur_cell):

@@ -17,10 +17,18 @@ construct; nothing is skipped silently):
 - ``sleep(s)``, ``set_digital_out(n, True|False)`` (and
   ``set_standard_digital_out``), ``set_tcp(pose)``, ``set_payload(m[, cog])``
   (and ``set_target_payload(m, cog[, inertia])``);
-- a bounded wait for a digital input in crobots' own form: the comment
-  ``# crobots: wait_input NAME = 0|1, timeout T s`` directly followed by a
-  ``while`` loop (up to its ``end``) testing ``get_digital_in(n)`` or
-  ``get_standard_digital_in(n)``; any other loop is refused;
+- a bounded wait for a digital input in the form crobots exports
+  (:mod:`crobots_drake.export.writers.urscript`), five statements::
+
+      crb_t = 0.0
+      while get_digital_in(n) != True and crb_t < T:
+        sync()
+        crb_t = crb_t + get_steptime()
+      end
+
+  (any counter name; ``== False`` for ``!= True``; ``get_standard_digital_in``
+  too): it waits for input n to be True at most T s. Any other loop is
+  refused;
 - ``textmsg(...)`` and non-blocking ``popup(...)``: ignored (a log line and
   a message box: no motion, no time), each reported on stderr;
 - comments (``#``) and statements continued over lines inside brackets.
@@ -53,10 +61,17 @@ _BLOCK_WORDS = {"def", "end", "while", "if", "elif", "else", "for", "thread", "r
                 "join", "kill", "return", "halt", "break", "continue", "sec", "enter_critical",
                 "exit_critical"}
 _IDENT = r"[A-Za-z_][A-Za-z0-9_]*"
-_WAIT_TAG = re.compile(
-    rf"#\s*crobots:\s*wait_input\s+({_IDENT})\s*=\s*([01]|True|False)\s*,\s*timeout\s+"
-    r"([0-9.eE+-]+)\s*s\b", re.IGNORECASE)
-_DIGITAL_IN = re.compile(r"\bget_(?:standard_)?digital_in\s*\(\s*(\d+)\s*\)")
+_NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+#: crobots' bounded wait for an input (the export's form), statement by statement.
+_WAIT_FORM = (
+    re.compile(rf"({_IDENT})\s*=\s*0(?:\.0*)?"),
+    re.compile(rf"while\s+\(?\s*get_(?:standard_)?digital_in\s*\(\s*(\d+)\s*\)\s*"
+               rf"(!=|==)\s*(True|False)\s*\)?\s+and\s+\(?\s*({_IDENT})\s*<\s*({_NUM})"
+               rf"\s*\)?\s*:"),
+    re.compile(r"sync\s*\(\s*\)"),
+    re.compile(rf"({_IDENT})\s*=\s*({_IDENT})\s*\+\s*get_steptime\s*\(\s*\)"),
+    re.compile(r"end"),
+)
 
 
 @dataclasses.dataclass
@@ -99,7 +114,6 @@ class UrScript:
 class _Statement:
     text: str          # code without comments, continuation lines joined
     line: int
-    comment: str = ""  # the comment on the statement's first line (for the wait tag)
 
 
 class _Reader:
@@ -111,14 +125,11 @@ class _Reader:
         raise ProgramError(f"{self.path}:{line}: {message}")
 
     def statements(self):
-        """Statements (continued while brackets are open) and the comment lines."""
+        """Statements (continued while brackets are open), comments removed."""
         out, buf, start, depth = [], "", None, 0
         for number, raw in enumerate(self.text.splitlines(), start=1):
-            code, comment = self._split_comment(raw, number)
-            code = code.strip()
+            code = self._strip_comment(raw, number).strip()
             if not code:
-                if comment and not buf:
-                    out.append(_Statement("", number, comment))
                 continue
             if start is None:
                 start = number
@@ -127,13 +138,13 @@ class _Reader:
             if depth < 0:
                 self.fail(number, f"unbalanced brackets in {buf[:40]!r}")
             if depth == 0:
-                out.append(_Statement(buf, start, comment))
+                out.append(_Statement(buf, start))
                 buf, start = "", None
         if buf:
             self.fail(start, f"statement {buf[:40]!r} has an unclosed bracket")
         return out
 
-    def _split_comment(self, raw, number):
+    def _strip_comment(self, raw, number):
         quote = None
         for k, ch in enumerate(raw):
             if quote:
@@ -142,10 +153,10 @@ class _Reader:
             elif ch in "\"'":
                 quote = ch
             elif ch == "#":
-                return raw[:k], raw[k:]
+                return raw[:k]
         if quote:
             self.fail(number, "unterminated string")
-        return raw, ""
+        return raw
 
 
 class _Values:
@@ -266,24 +277,12 @@ def parse_urscript(text, *, path):
     stmts = reader.statements()
     k = 0
     body_seen_top = None   # first top-level statement line (a script without def)
-    pending_tag = None     # (match, line) of a wait_input tag comment
     while k < len(stmts):
         st = stmts[k]
         k += 1
-        if st.comment and not st.text:
-            m = _WAIT_TAG.match(st.comment.strip())
-            if m:
-                pending_tag = (m, st.line)
-            elif st.comment.strip().lower().startswith("# crobots: wait_input"):
-                reader.fail(st.line, "a crobots wait_input comment must read "
-                            "'# crobots: wait_input NAME = 0|1, timeout T s'")
-            continue
         text_ = re.sub(r"^(global|local)\s+", "", st.text)
         word = re.match(r"[A-Za-z_]\w*", text_)
         word = word.group(0) if word else ""
-        if pending_tag is not None and word != "while":
-            reader.fail(pending_tag[1], "a '# crobots: wait_input' comment must be followed "
-                        "by its while loop")
         if word == "def":
             m = re.fullmatch(rf"def\s+({_IDENT})\s*\(\s*\)\s*:", text_)
             if not m:
@@ -307,14 +306,15 @@ def parse_urscript(text, *, path):
                         f"(only a call {name}() is allowed)")
         if state == "top" and body_seen_top is None:
             body_seen_top = st.line
-        if word == "while" and pending_tag is not None:
-            k = _wait_loop(reader, stmts, k, st, pending_tag, steps)
-            pending_tag = None
+        wait = _wait_form(reader, stmts, k - 1)
+        if wait is not None:
+            steps.append(wait)
+            k += len(_WAIT_FORM) - 1
             continue
         if word in _BLOCK_WORDS:
             reader.fail(st.line, f"{word}: control flow is not yet supported (read: "
-                        "straight-line programs; a wait for an input in crobots' "
-                        "'# crobots: wait_input' form)")
+                        "straight-line programs; a wait for an input in crobots' bounded "
+                        "form 'while get_digital_in(n) != True and t < T: sync() ...')")
         try:
             tree = ast.parse(text_, mode="exec")
         except SyntaxError:
@@ -331,9 +331,6 @@ def parse_urscript(text, *, path):
         step = _call(reader, values, node.value, st.line, ignored)
         if step is not None:
             steps.append(step)
-    if pending_tag is not None:
-        reader.fail(pending_tag[1], "a '# crobots: wait_input' comment must be followed by "
-                    "its while loop")
     if state == "def":
         reader.fail(stmts[-1].line if stmts else 1, f"def {name}: no end")
     for fname, lines in ignored.items():
@@ -433,39 +430,33 @@ def _call(reader, values, call, line, ignored):
                 "set_digital_out, set_tcp, set_payload, textmsg, popup)")
 
 
-def _wait_loop(reader, stmts, k, st, tag, steps):
-    """crobots' wait for an input: the tag comment, a while loop on get_digital_in(n)."""
-    m, tag_line = tag
-    numbers = _DIGITAL_IN.findall(st.text)
-    if len(set(numbers)) != 1:
-        reader.fail(st.line, "while: crobots' wait_input loop tests one "
-                    "get_digital_in(n) or get_standard_digital_in(n)")
-    if not st.text.rstrip().endswith(":"):
-        reader.fail(st.line, "while: expected 'while ...:'")
-    depth = 1
-    while k < len(stmts) and depth:
-        s = stmts[k]
-        k += 1
-        if not s.text:
-            continue
-        head = re.match(r"[A-Za-z_]\w*", s.text)
-        head = head.group(0) if head else ""
-        if head in ("while", "if", "for", "def", "thread"):
-            depth += 1
-        elif s.text == "end":
-            depth -= 1
-    if depth:
-        reader.fail(st.line, "while: no end")
-    try:
-        timeout = float(m.group(3))
-    except ValueError:
-        timeout = math.nan
+def _wait_form(reader, stmts, k):
+    """The wait_input step of crobots' five-statement wait at ``stmts[k]``, else None.
+
+    A counter assignment followed by a ``while`` that is not the form is
+    refused at the while (a loop crobots cannot bound)."""
+    if not _WAIT_FORM[0].fullmatch(stmts[k].text) or k + 1 >= len(stmts) \
+            or not stmts[k + 1].text.startswith("while"):
+        return None
+    window = stmts[k:k + len(_WAIT_FORM)]
+    matches = [rx.fullmatch(st.text) for rx, st in zip(_WAIT_FORM, window)]
+    counter = matches[0].group(1)
+    ok = (len(window) == len(_WAIT_FORM) and all(matches)
+          and matches[1].group(4) == counter
+          and matches[3].group(1) == counter and matches[3].group(2) == counter)
+    if not ok:
+        reader.fail(stmts[k + 1].line, "while: not crobots' bounded wait for an input "
+                    f"({counter} = 0.0; while get_digital_in(n) != True and {counter} < T: "
+                    f"sync(); {counter} = {counter} + get_steptime(); end); other loops are "
+                    "not yet supported")
+    _, op, literal, _, timeout = matches[1].groups()
+    number = int(matches[1].group(1))
+    value = (literal == "True") == (op == "!=")
+    timeout = float(timeout)
     if not (math.isfinite(timeout) and timeout >= 0):
-        reader.fail(tag_line, f"wait_input timeout {m.group(3)!r} must be a time >= 0 s")
-    steps.append(UrStep("wait_input", tag_line, "while", seconds=timeout,
-                        number=int(numbers[0]), name=m.group(1),
-                        value=m.group(2).lower() in ("1", "true")))
-    return k
+        reader.fail(stmts[k + 1].line, f"while: timeout {timeout!r} must be a time >= 0 s")
+    return UrStep("wait_input", stmts[k].line, "while", seconds=timeout, number=number,
+                  value=value)
 
 
 __all__ = ["MOVE_DEFAULTS", "UrScript", "UrStep", "UrTarget", "parse_urscript"]

@@ -15,8 +15,8 @@
   (crobots times every move by the joint acceleration limits), and noted.
   A blend radius r > 0 is treated as a stop (noted).
 - ``sleep`` is ``wait``; ``set_digital_out(n, b)`` is ``set_output`` of
-  the cell's output numbered n; crobots' wait loop is ``wait_input`` of
-  the tagged input, whose number must be the loop's.
+  the cell's output numbered n; crobots' bounded wait loop is
+  ``wait_input`` of the cell's input numbered n, timeout T s.
 - ``set_tcp(pose)`` is ``tool: NAME`` of the cell's tool (or the robot's
   own, ``default``) with that TCP frame in the flange frame (1e-6 m, 1e-6
   rad); written only when it changes the active tool.
@@ -221,19 +221,13 @@ class _Mapper:
                  f"{step.call} line {step.line}: output {step.number}", step.line)
 
     def wait_input(self, step):
-        where = self.where(step.line)
-        what = f"crobots wait_input {step.name}"
-        if step.name not in self.equipment.inputs:
-            by_number = input_by_number(self.equipment, step.number, where=where, what=what)
-            raise ProgramError(f"{where}: {what}: the cell has no input {step.name!r} "
-                               f"(its input number {step.number} is {by_number})")
-        number = self.equipment.inputs[step.name].number
-        if number != step.number:
-            raise ProgramError(f"{where}: {what}: the loop tests input {step.number}, but the "
-                               f"cell's {step.name} is number {number}")
-        self.add({"wait_input": {"name": step.name, "value": bool(step.value),
+        value = "True" if step.value else "False"
+        name = input_by_number(self.equipment, step.number, where=self.where(step.line),
+                               what=f"wait for get_digital_in({step.number}) = {value}")
+        self.add({"wait_input": {"name": name, "value": bool(step.value),
                                  "timeout": float(step.seconds)}},
-                 f"crobots wait loop line {step.line}: input {number}", step.line)
+                 f"wait loop line {step.line}: input {step.number}, at most "
+                 f"{step.seconds:g} s", step.line)
 
     def run(self):
         for step in self.script.steps:
