@@ -227,7 +227,11 @@ P1 = "  CONST robtarget p1:=[[900,0,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,
     (_main("    IF TRUE THEN\n", P1), 4, "IF"),
     (_main("    my_routine;\n", P1), 4, "my_routine: not yet supported"),
     (_main("    WaitDI di_part, 1;\n", P1), 4, "without \\MaxTime the wait is unbounded"),
-    (_main("    WaitDI di_part, 1 \\TimeFlag:=flag;\n", P1), 4, "\\TimeFlag"),
+    (_main("    WaitDI di_part, 1 \\MaxTime:=2 \\TimeFlag:=flag;\n", P1), 4,
+     "\\TimeFlag:=flag: not a bool declared"),
+    (_main("    WaitDI di_part, 1 \\TimeFlag:=flag;\n", P1 + "  VAR bool flag;\n"), 5,
+     "without \\MaxTime"),
+    (_main("    WaitDI di_part, 1 \\Visualize;\n", P1), 4, "\\Visualize"),
     (_main("    SetDO do_gripper, 2;\n", P1), 4, "the value must be 1 or 0"),
     (_main("    SetDO \\SDelay:=0.2, do_gripper, 1;\n", P1), 4, "\\SDelay"),
     (_main("    PulseDO do_gripper;\n", P1), 4, "PulseDO: not yet supported"),
@@ -336,6 +340,7 @@ IO_MODULE = """MODULE WeldIO
   ! Arc weld with gas and arc I/O -- written by hand
   PERS tooldata tTorch := [TRUE,[[0,0,300],[1,0,0,0]],[2,[0,0,150],[1,0,0,0],0,0,0]];
   CONST speeddata vSeam := [ 15, 500, 5000, 1000 ];   ! mm/s along the seam
+  VAR bool crb_timed_out;
   CONST jointtarget jHome:=[[0,0,60,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
   CONST robtarget pApproach:=[[900,-150,1000],[0.382683,0,0.92388,0],[-1,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
   CONST robtarget pSeamStart:=[[1083,-150,772],[0.382683,0,0.92388,0],[-1,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
@@ -347,7 +352,7 @@ IO_MODULE = """MODULE WeldIO
     MoveL pSeamStart, v100, fine, tTorch;
     Set gas;
     SetDO doArcOn, 1;                      ! strike the arc
-    WaitDI diArcEst, 1 \\MaxTime:=1.5;
+    WaitDI diArcEst, 1 \\MaxTime:=1.5\\TimeFlag:=crb_timed_out;
     MoveL pSeamEnd, vSeam, fine, tTorch;
     SetDO doArcOn,0;
     Reset gas;

@@ -14,7 +14,9 @@ file, line and construct; nothing is skipped silently):
 - in ``PROC main()``: ``MoveJ``, ``MoveL``, ``MoveAbsJ`` (tool ``tool0`` or
   a declared tooldata; work object ``wobj0`` only), ``WaitTime [\\InPos,] s``,
   ``SetDO sig, 1|0``, ``Set sig``, ``Reset sig``, ``WaitDI sig, 1|0
-  \\MaxTime:=s`` and ``GripLoad load``;
+  \\MaxTime:=s [\\TimeFlag:=flag]`` (``flag`` a declared ``bool``: with it a
+  timeout continues the program, without it the controller stops with an
+  error; either way the wait is at most s) and ``GripLoad load``;
 - comments (``!``) and statements spread over several lines (a statement
   ends at its ``;``).
 
@@ -263,7 +265,8 @@ def parse_rapid(text, *, path):
     reader = _Reader(text, path)
     targets, speeds, zones, moves, notes = {}, {}, {}, [], []
     data = {"tooldata": {"tool0": RapidTarget("tooldata", "tool0", TOOL0, 0)},
-            "loaddata": {"load0": RapidTarget("loaddata", "load0", LOAD0, 0)}}
+            "loaddata": {"load0": RapidTarget("loaddata", "load0", LOAD0, 0)},
+            "bool": {}}
     name, state, inline = "", "top", 0   # state: top | main | after
     decl = re.compile(rf"^(?:(?:LOCAL|TASK)\s+)?(CONST|PERS|VAR)\s+({_IDENT})\s+({_IDENT})"
                       rf"\s*(?::=\s*(.*))?$", re.IGNORECASE | re.DOTALL)
@@ -321,13 +324,18 @@ def parse_rapid(text, *, path):
 def _declare(reader, m, line, targets, speeds, zones, tables):
     storage, dtype, ident, value = m.group(1), m.group(2).lower(), m.group(3), m.group(4)
     what = f"{storage.upper()} {dtype} {ident}"
-    if dtype not in _DATA_TYPES:
+    if dtype not in _DATA_TYPES and dtype != "bool":
         reader.fail(line, f"{what}: {dtype} declarations are not yet supported (read: "
-                    f"{', '.join(_DATA_TYPES)})")
+                    f"{', '.join(_DATA_TYPES)}, and bool for WaitDI's \\TimeFlag)")
     key = ident.lower()
     if key in targets or key in speeds or key in zones or any(
             key in t and t[key].line for t in tables.values()):
         reader.fail(line, f"{what}: {ident} is declared twice (RAPID names ignore case)")
+    if dtype == "bool":
+        if value is not None and value.strip().upper() not in ("TRUE", "FALSE"):
+            reader.fail(line, f"{what}: the value must be TRUE or FALSE")
+        tables["bool"][key] = RapidTarget("bool", ident, value, line)
+        return
     if value is None:
         reader.fail(line, f"{what}: no value (':= [...]')")
     data = reader.aggregate(value, line, what)
@@ -387,7 +395,7 @@ def _tooldata(reader, data, line, what):
                     f"{float(np.linalg.norm(q)):.6g}; it must be 1 within {QUAT_NORM_TOL:g}")
 
 
-def _signal_instruction(reader, st, word, upper, args):
+def _signal_instruction(reader, st, word, upper, args, flags):
     """SetDO sig, 1|0; Set sig; Reset sig; WaitDI sig, 1|0 \\MaxTime:=t."""
     plain = [a for a in args if not a.startswith("\\")]
     opts = [a for a in args if a.startswith("\\")]
@@ -408,6 +416,12 @@ def _signal_instruction(reader, st, word, upper, args):
         return RapidMove("set_output", st.line, name, signal=plain[0], value=value)
     timeout = None
     for opt in opts:
+        flag = re.fullmatch(rf"\\TimeFlag\s*:=\s*({_IDENT})", opt, re.IGNORECASE)
+        if flag:
+            if flag.group(1).lower() not in flags:
+                reader.fail(st.line, f"WaitDI \\TimeFlag:={flag.group(1)}: not a bool declared "
+                            "in this module")
+            continue
         m = re.fullmatch(r"\\MaxTime\s*:=\s*(\S+)", opt, re.IGNORECASE)
         if not m:
             reader.fail(st.line, f"WaitDI: the optional argument {opt} is not yet supported")
@@ -440,7 +454,7 @@ def _instruction(reader, st, targets, speeds, zones, notes, inline, tables):
         if call:
             reader.fail(st.line, f"{word}: the function {call.group(1)}() is not yet supported")
     if upper in ("SETDO", "SET", "RESET", "WAITDI"):
-        return _signal_instruction(reader, st, word, upper, args)
+        return _signal_instruction(reader, st, word, upper, args, tables["bool"])
     if upper == "GRIPLOAD":
         if len(args) != 1 or args[0].lower() not in tables["loaddata"]:
             reader.fail(st.line, f"GripLoad {rest}: expected GripLoad of a loaddata declared "
