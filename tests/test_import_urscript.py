@@ -344,3 +344,92 @@ def test_refusal_writes_nothing_and_keeps_the_old_file(tmp_path, ur_cell):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["prog.script", "program.yaml"]
     check = crobots("check", ur_cell, src)
     assert f"{src}:3: movec()" in assert_one_line_error(check, 2)
+
+
+# The cell's program and the text crobots' URScript export (w/export's writer,
+# crobots_drake/export/writers/urscript.py) wrote of it, header lines removed.
+ORIGINAL = """name: io_test
+points:
+  above: {xyz: [-0.45, -0.15, 0.8], rpy_deg: [180, 0, 0]}
+  down: {xyz: [-0.45, -0.15, 0.68], rpy_deg: [180, 0, 0]}
+  ready: {joints: {j1_deg: 10, j2_deg: -90, j3_deg: 90, j4_deg: -90, j5_deg: -90, j6_deg: 0}}
+instructions:
+  - home: true
+  - movej: above
+    speed: 0.5
+  - movel: down
+    tcp_speed_mm_s: 50
+  - wait_input: {name: part_present, value: true, timeout: 1.5}
+  - set_output: {name: gripper_close, value: true}
+  - wait: 0.25
+  - movel: above
+    speed: 0.4
+  - moveabsj: ready
+  - set_output: {name: gripper_close, value: false}
+  - home: true
+"""
+EXPORTED = """def exp():
+  set_tcp(p[0.0, 0.0, 0.12, 0.0, 0.0, 0.0])
+  set_payload(0.8, [0.0, 0.0, 0.06])
+  # instruction 0: home home (verified duration 0.0 s)
+  # zero length: a move to home, where the robot already is
+  movej([0.0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0.0], a=5.0215030448200935, v=1.2494706385245604)
+  # instruction 1: movej above (verified duration 1.2748324614992823 s)
+  movej([0.03689266044295625, -1.1934608022829032, 2.2322841899500885, -2.609619714462081, -1.5707963267948966, 1.6076889872378528], a=6.270625448123185, v=1.5692255304681015)
+  # instruction 2: movel down (verified duration 0.33588748422125914 s)
+  movel(p[-0.44999999999999996, -0.15000000000000027, -0.12000000000000002, -3.141592653589793, 0.0, 0.0], a=4.396577521966364, v=0.05)
+  # instruction 3: wait_input part_present = 1 (timeout 1.5 s) (verified duration 1.5 s)
+  crb_t = 0.0
+  while get_digital_in(3) != True and crb_t < 1.5:
+    sync()
+    crb_t = crb_t + get_steptime()
+  end
+  # instruction 4: set_output gripper_close = 1 (verified duration 0.0 s)
+  set_digital_out(1, True)
+  # instruction 5: wait 0.25 s (verified duration 0.25 s)
+  sleep(0.25)
+  # instruction 6: movel above (verified duration 0.5310847435882278 s)
+  movel(p[-0.4499999999999997, -0.15000000000000008, 0.0, 3.141592653589793, 0.0, 0.0], a=1.7586307336949591, v=0.4430558246351329)
+  # instruction 7: moveabsj ready (verified duration 0.7625318465481912 s)
+  movej([0.17453292519943295, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0.0], a=12.541249330735374, v=3.138451060936204)
+  # instruction 8: set_output gripper_close = 0 (verified duration 0.0 s)
+  set_digital_out(1, False)
+  # instruction 9: home home (verified duration 0.23582025826649122 s)
+  movej([0.0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0.0], a=12.553804243744812, v=1.480220052257837)
+end
+"""
+
+
+@pytest.fixture(scope="module")
+def straight_cell(tmp_path_factory):
+    """The cell with its base not turned (X_WB a translation), the export's cell."""
+    from crobots_drake.workcell.config import load_workcell
+    from crobots_drake.workcell.scene import MakeScene
+    folder = tmp_path_factory.mktemp("ur5e_straight")
+    text = CELL.replace(", rotation: !Rpy {deg: [0, 0, 90]}", "")
+    assert text != CELL
+    (folder / "workcell.yaml").write_text(text)
+    return folder, MakeScene(workcell=load_workcell(folder))
+
+
+def test_the_exports_form_reads_back_as_the_program(tmp_path, straight_cell):
+    """Every instruction in order (home and moveabsj are joint moves: movej), the
+    resolved joint targets to 1e-6 rad, the waits, the wait_input and outputs, the
+    programmed TCP speed (50 mm/s); points named after the export's comments (the
+    cell's X_WB a translation: the export's cell)."""
+    from crobots_drake.program import load_program, resolve_program
+    cell, ur_scene = straight_cell
+    original = _write(tmp_path, ORIGINAL, "original.yaml")
+    text, _ = import_program(path=_write(tmp_path, EXPORTED, "exp.script"), workcell=cell)
+    imported = _write(tmp_path, text, "imported.yaml")
+    before = resolve_program(program=load_program(original), scene=ur_scene).instructions
+    after = resolve_program(program=load_program(imported), scene=ur_scene).instructions
+    assert [i.kind for i in after] == [
+        "movej" if i.kind in ("home", "moveabsj") else i.kind for i in before]
+    for a, b in zip(after, before):
+        assert (a.wait, a.signal) == (b.wait, b.signal)
+        if b.is_move:
+            np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+            # "above" is a joint list for the movej and a pose for the movel: above_.
+            assert a.target.rstrip("_") == b.target
+    assert after[2].tcp_speed == pytest.approx(0.05, abs=1e-12)

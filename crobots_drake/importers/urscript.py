@@ -61,6 +61,9 @@ _BLOCK_WORDS = {"def", "end", "while", "if", "elif", "else", "for", "thread", "r
                 "join", "kill", "return", "halt", "break", "continue", "sec", "enter_critical",
                 "exit_critical"}
 _IDENT = r"[A-Za-z_][A-Za-z0-9_]*"
+#: The comment crobots' export writes above a move: ``# instruction 3: movel pick (...``.
+_EXPORT_LABEL = re.compile(rf"\s*#\s*instruction\s+\d+:\s*(?:home|movej|moveabsj|movel)\s+"
+                           rf"({_IDENT})\s*(?:\(|$)")
 _NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 #: crobots' bounded wait for an input (the export's form), statement by statement.
 _WAIT_FORM = (
@@ -114,6 +117,7 @@ class UrScript:
 class _Statement:
     text: str          # code without comments, continuation lines joined
     line: int
+    label: str = ""    # the point named by a crobots export comment just above
 
 
 class _Reader:
@@ -126,10 +130,13 @@ class _Reader:
 
     def statements(self):
         """Statements (continued while brackets are open), comments removed."""
-        out, buf, start, depth = [], "", None, 0
+        out, buf, start, depth, label = [], "", None, 0, ""
         for number, raw in enumerate(self.text.splitlines(), start=1):
             code = self._strip_comment(raw, number).strip()
             if not code:
+                m = _EXPORT_LABEL.match(raw)
+                if m and not buf:
+                    label = m.group(1)
                 continue
             if start is None:
                 start = number
@@ -138,8 +145,8 @@ class _Reader:
             if depth < 0:
                 self.fail(number, f"unbalanced brackets in {buf[:40]!r}")
             if depth == 0:
-                out.append(_Statement(buf, start))
-                buf, start = "", None
+                out.append(_Statement(buf, start, label))
+                buf, start, label = "", None, ""
         if buf:
             self.fail(start, f"statement {buf[:40]!r} has an unclosed bracket")
         return out
@@ -199,9 +206,11 @@ class _Values:
                    "(only literal numbers, pi, d2r() and r2d() are read)")
         r.fail(line, f"{what}: {_source(node)!r} is not a number")
 
-    def target(self, node, line, what):
-        """A pose ``p[...]``, a joint list ``[...]`` or a name of one -> UrTarget."""
+    def target(self, node, line, what, label=""):
+        """A pose ``p[...]``, a joint list ``[...]`` or a name of one -> UrTarget
+        (a literal is named ``label`` when given, else ``line<N>``)."""
         r = self.reader
+        literal = label or f"line{line}"
         if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) \
                 and node.value.id == "p":
             items = node.slice.elts if isinstance(node.slice, ast.Tuple) else [node.slice]
@@ -209,12 +218,12 @@ class _Values:
             if len(values) != 6:
                 r.fail(line, f"{what}: a pose p[x, y, z, rx, ry, rz] has 6 values, got "
                        f"{len(values)}")
-            return UrTarget("pose", f"line{line}", values, line)
+            return UrTarget("pose", literal, values, line)
         if isinstance(node, ast.List):
             values = [self.number(e, line, what) for e in node.elts]
             if not values:
                 r.fail(line, f"{what}: an empty joint list")
-            return UrTarget("joints", f"line{line}", values, line)
+            return UrTarget("joints", literal, values, line)
         if isinstance(node, ast.Name):
             if node.id in self.targets:
                 return self.targets[node.id]
@@ -328,7 +337,7 @@ def parse_urscript(text, *, path):
         if not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Call)
                 and isinstance(node.value.func, ast.Name)):
             reader.fail(st.line, f"{text_[:40]!r}: not a statement of the subset read")
-        step = _call(reader, values, node.value, st.line, ignored)
+        step = _call(reader, values, node.value, st.line, ignored, st.label)
         if step is not None:
             steps.append(step)
     if state == "def":
@@ -358,13 +367,13 @@ def _assign(reader, values, node, line):
         values.numbers[ident] = values.number(v, line, f"{ident} = ...")
 
 
-def _call(reader, values, call, line, ignored):
+def _call(reader, values, call, line, ignored, label=""):
     fname = call.func.id
     if fname in ("movej", "movel"):
         args = _call_args(reader, call, ("q" if fname == "movej" else "pose",) + _MOVE_ARGS,
                           line, 1)
         first = args.pop("q" if fname == "movej" else "pose")
-        target = values.target(first, line, fname)
+        target = values.target(first, line, fname, label)
         out = dict(MOVE_DEFAULTS[fname])
         for key, node in args.items():
             out[key] = values.number(node, line, f"{fname} {key}=")

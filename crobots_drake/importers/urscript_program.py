@@ -97,7 +97,7 @@ class _Mapper:
         self.equipment = cell_equipment(cell, model)
         self.X_WB = cell.config.robot.X_WB.GetDeterministicValue()
         self.script = script
-        self.points, self.names = [], {}
+        self.points, self.names, self.values = [], {}, {}
         self.instructions, self.notes = [], list(script.notes)
         self.tool, self.payload = DEFAULT_TOOL, NO_PAYLOAD
         self.blends, self.accels, self.joint_speeds = [], [], []
@@ -109,10 +109,15 @@ class _Mapper:
         key = (target.name, target.line)
         if key in self.names:
             return self.names[key]
+        same = self.values.get(target.name)
+        if same is not None and same[0] == target.kind and same[1] == list(target.values):
+            self.names[key] = target.name   # a literal revisiting a named point
+            return target.name
         name = target.name
         used = {p.name for p in self.points}
         while name in used:
             name = f"{name}_"
+        self.values.setdefault(name, (target.kind, list(target.values)))
         if target.kind == "pose":
             fields, comment = _world_point(target, self.X_WB)
         else:
