@@ -141,6 +141,11 @@ def open_teach_session(*, workcell, program=None, meshcat=None, clearance_tolera
     path = Path(program) if program is not None else default_program_path(cell)
     if path.is_dir():
         path = path / "program.yaml"
+    from crobots_drake.importers import is_controller_program
+    if is_controller_program(path):
+        raise ProgramError(f"{path}: teach edits crobots programs (program.yaml or a teach "
+                           f"file), not a controller's; import it first: crobots import "
+                           f"{path} --cell CELL -o program.yaml")
     text = None
     if path.exists():
         text = _read_text(path)

@@ -89,3 +89,14 @@ def test_verify_reads_a_script(tmp_path, ur_cell):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert "pick_place" in json.dumps(summary)
+
+
+def test_teach_refuses_a_controller_program(tmp_path, ur_cell):
+    """teach edits YAML: a .script (existing or not) is refused, nothing written."""
+    from crobots_drake.errors import ProgramError
+    from crobots_drake.teach import open_teach_session
+    src = tmp_path / "new.script"
+    with pytest.raises(ProgramError, match=r"new\.script: teach edits crobots programs.*"
+                       r"crobots import"):
+        open_teach_session(workcell=ur_cell, program=src)
+    assert not src.exists()
