@@ -77,7 +77,7 @@ def pick_place():
   set_digital_out(1, True)     # close the gripper
   sleep(t_grip)
   movel(above_pick, v=0.25, a=1.2, r=0.02)
-  textmsg("picked")
+  textmsg("picked (# 1)")
   movej(above_place, v=d2r(90))
   set_standard_digital_out(1,False)
   movej([0, d2r(-90), d2r(90), d2r(-90), d2r(-90), 0])

@@ -141,7 +141,8 @@ class _Reader:
             if start is None:
                 start = number
             buf = f"{buf} {code}" if buf else code
-            depth = sum(buf.count(c) for c in "([") - sum(buf.count(c) for c in ")]")
+            bare = re.sub(r'"[^"]*"|\'[^\']*\'', "", buf)   # brackets in strings do not count
+            depth = sum(bare.count(c) for c in "([") - sum(bare.count(c) for c in ")]")
             if depth < 0:
                 self.fail(number, f"unbalanced brackets in {buf[:40]!r}")
             if depth == 0:
