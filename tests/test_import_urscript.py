@@ -433,3 +433,31 @@ def test_the_exports_form_reads_back_as_the_program(tmp_path, straight_cell):
             # "above" is a joint list for the movej and a pose for the movel: above_.
             assert a.target.rstrip("_") == b.target
     assert after[2].tcp_speed == pytest.approx(0.05, abs=1e-12)
+
+
+@pytest.mark.parametrize("language", ["urscript", "rapid"])
+def test_mutated_programs_are_bad_input_or_read(language):
+    """1500 seeded random edits (characters deleted, inserted, replaced) of the hand
+    programs: each parses or is a ProgramError (exit 2), never another exception."""
+    import random
+    from crobots_drake.importers.rapid import parse_rapid
+    from tests.test_import_rapid import IO_MODULE
+    source, parse, path = ((HAND_SCRIPT, parse_urscript, "x.script") if language == "urscript"
+                           else (IO_MODULE, parse_rapid, "x.mod"))
+    rng = random.Random(15)
+    alphabet = "()[],=:+-*/.#\"'\\ \n0123456789eEpiTrueFalsnd;!"
+    for _ in range(1500):
+        text = list(source)
+        for _ in range(rng.randint(1, 4)):
+            k = rng.randrange(len(text))
+            op = rng.random()
+            if op < 0.4:
+                del text[k]
+            elif op < 0.8:
+                text.insert(k, rng.choice(alphabet))
+            else:
+                text[k] = rng.choice(alphabet)
+        try:
+            parse("".join(text), path=path)
+        except ProgramError:
+            pass

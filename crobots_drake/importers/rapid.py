@@ -274,6 +274,8 @@ def parse_rapid(text, *, path):
     for st in reader.statements():
         last_line = st.line
         words = st.text.split()
+        if not words:
+            reader.fail(st.line, "an empty statement (a stray ';')")
         head = words[0].upper()
         if head == "MODULE":
             name = words[1].split("(")[0] if len(words) > 1 else ""

@@ -176,6 +176,13 @@ class _Values:
         self.targets = {}     # name -> UrTarget
 
     def number(self, node, line, what):
+        """A finite float of ``node`` (literal arithmetic only)."""
+        value = self._number(node, line, what)
+        if not math.isfinite(value):
+            self.reader.fail(line, f"{what}: {_source(node)!r} is not a finite number")
+        return value
+
+    def _number(self, node, line, what):
         r = self.reader
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
                 and not isinstance(node.value, bool):
