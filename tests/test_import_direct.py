@@ -100,3 +100,17 @@ def test_teach_refuses_a_controller_program(tmp_path, ur_cell):
                        r"crobots import"):
         open_teach_session(workcell=ur_cell, program=src)
     assert not src.exists()
+
+
+def test_export_reads_a_script(tmp_path, ur_cell):
+    """`crobots export CELL prog.script --format csv` of moves and a sleep (the I/O
+    export is the export's own): exit 0, the imported moves' names in the file."""
+    src = tmp_path / "moves.script"
+    src.write_text("def moves():\n  pick = p[-0.45, -0.15, -0.12, 0, 3.14159265358979, 0]\n"
+                   "  movej(pick)\n  sleep(0.2)\n  movel(p[-0.45, 0.1, -0.12, 0, "
+                   "3.14159265358979, 0], v=0.1)\nend\n")
+    out = tmp_path / "cycle.csv"
+    proc = crobots("export", ur_cell, src, "--format", "csv", "-o", out)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    text = out.read_text()
+    assert "pick" in text and "line5" in text, text[:400]

@@ -9,7 +9,8 @@ References, independent of the importer:
 - the rotation vector's matrix against Drake's AngleAxis / RotationMatrix
   and against Rodrigues' closed form;
 - the resolved program's TCP poses: Drake's own ``tcp`` frame of the cell's
-  plant at the IK solutions crobots found, against the script's poses;
+  plant at the IK solutions crobots found, and UR's DH product (its published
+  table, tests/test_ur.py) times the set_tcp offset, against the script's poses;
 - the speeds by hand: movel v m/s × 1000, movej v / (180 deg/s) (UR5e);
 - a copy of the program with the pick pose 140 mm lower: the tool enters the
   table (exit 1);
@@ -26,6 +27,7 @@ from conftest import assert_one_line_error, crobots, drake_tcp_W
 from crobots_drake.errors import ProgramError
 from crobots_drake.importers import import_program
 from crobots_drake.importers.urscript import parse_urscript
+from tests.test_ur import UR5E, dh_flange
 
 # A UR5e on a 0.8 m stand, its base turned 90 deg about z; a table in reach
 # (UR's arm points along the base's -x at j1 = 0: the world's -y here).
@@ -196,6 +198,12 @@ def test_hand_script_checks_and_reaches_its_poses(tmp_path, ur_cell, ur_scene):
         R, p = drake_tcp_W(ur_scene, moves[name].q)
         np.testing.assert_allclose(p, R_WB @ np.array(pose[:3]) + p_WB, atol=1e-6)
         np.testing.assert_allclose(R, R_WB @ rodrigues(pose[3:]), atol=1e-6)
+        # UR's own frames: the DH product (UR's published table) of the joint values
+        # times the set_tcp offset is the URScript pose in UR's base frame.
+        X_BT = dh_flange(UR5E, moves[name].q) @ np.block(
+            [[np.eye(3), np.array([[0], [0], [0.12]])], [np.zeros((1, 3)), np.ones((1, 1))]])
+        np.testing.assert_allclose(X_BT[:3, 3], pose[:3], atol=1e-6)
+        np.testing.assert_allclose(X_BT[:3, :3], rodrigues(pose[3:]), atol=1e-6)
     np.testing.assert_allclose(moves["home_q"].q, [0, -math.pi / 2, math.pi / 2, -math.pi / 2,
                                                    -math.pi / 2, 0], atol=1e-15)
 
