@@ -67,7 +67,7 @@ def pick_place():
   v_slow = 0.05        # m/s on the last 120 mm
   t_grip = 0.3
   set_tcp(p[0, 0, 0.12, 0, 0, 0])     # the gripper (the cell's own tool)
-  set_payload(0.8)                    # the gripper alone
+  set_payload(0.8, [0, 0, 0.06])      # the gripper alone
   movej(home_q, a=1.2, v=1.05)
   movej(above_pick, 1.2, 0.8)
   movel(pick, a=0.5, v=v_slow)
@@ -262,6 +262,8 @@ def test_tools_and_payloads_by_value(ur_cell):
     ("  set_tcp(p[0, 0, 0.15, 0, 0, 0])\n", "set_tcp(p[0, 0, 0.15, 0, 0, 0]): no tool of the "
      "cell has this TCP frame (p [0, 0, 150] mm"),
     ("  set_payload(3.0)\n", "set_payload(3): no payload of the cell has mass 3 kg"),
+    ("  set_payload(0.8, [0, 0, 0.05])\n", "0.8 kg is the tool default's own mass, but the "
+     "centre of gravity [0, 0, 0.05] m (flange frame) is not the tool's [0, 0, 0.06] m"),
     ("  set_digital_out(2, True)\n", "set_digital_out(2, True): no output of the cell is "
      "number 2"),
     ("  t = 0.0\n  while get_digital_in(5) != True and t < 1.0:\n    sync()\n"

@@ -22,11 +22,12 @@
   rad); written only when it changes the active tool.
 - ``set_payload(m[, cog])``: UR's payload is everything on the flange, so
   m = 0 or m = the active tool's mass is ``payload: none``; m = tool mass
-  + a cell payload's mass is that payload (cog, when given, the combined
-  centre of gravity in the flange frame, the tool's at its p_com or, when
-  it has none, halfway to its TCP); a program that gives the part's mass
-  alone is read as well (cog the part's), and noted. Written only when it
-  changes the carried payload.
+  + a cell payload's mass is that payload. A cog, when given, must be the
+  centre of gravity of that load in the flange frame (1e-6 m): the tool's
+  at its p_com or, when it has none, halfway to its TCP (as crobots' export
+  writes it), combined with the payload's. A program that gives the part's
+  mass alone is read as well (cog the part's), and noted. Masses match
+  within 1e-6 kg. Written only when it changes the carried payload.
 """
 
 import numpy as np
@@ -181,9 +182,14 @@ class _Mapper:
             self.tool, (np.eye(3), np.zeros(3), 0.0, None))
         if abs(m) <= MASS_TOL_KG:
             return NO_PAYLOAD, "0 kg: no payload"
-        if tool_mass > 0 and abs(m - tool_mass) <= MASS_TOL_KG:
-            return NO_PAYLOAD, "the tool's own mass: no payload"
         c_tool = tool_com if tool_com is not None else p / 2.0
+        if tool_mass > 0 and abs(m - tool_mass) <= MASS_TOL_KG:
+            if step.cog is not None and np.max(np.abs(np.asarray(step.cog) - c_tool)) > COG_TOL_M:
+                raise ProgramError(
+                    f"{where}: {what}: {m:g} kg is the tool {self.tool}'s own mass, but the "
+                    f"centre of gravity {_nums(step.cog)} m (flange frame) is not the tool's "
+                    f"{_nums(c_tool)} m (within {COG_TOL_M:g} m)")
+            return NO_PAYLOAD, "the tool's own mass: no payload"
         candidates = []
         for n, load in self.equipment.payloads.items():
             c_load = payload_cog_F(self.equipment, n, self.tool)
