@@ -430,6 +430,11 @@ def test_tool_and_load_changes(tmp_path, io_cell):
                    {"movel": "p1", "speed": 1.0, "tcp_speed_mm_s": 100.0},
                    {"movej": "j0", "speed": 1.0}]
     assert any("MoveAbsJ with tool0 kept the active tool" in n and "14" in n for n in notes)
+    assert not any("mass" in n for n in notes)   # tScanner 1 kg, tTorch 2 kg: the cell's
+    heavy = TOOL_MODULE.replace("[1,[0,0,100]", "[1.5,[0,0,100]")
+    _, notes = import_program(path=_write(tmp_path, heavy), workcell=io_cell)
+    assert any("tooldata tScanner's mass 1.5 kg is not the cell's tool scanner's 1 kg" in n
+               for n in notes)
 
 
 @pytest.mark.parametrize("body, decl, construct", [

@@ -102,6 +102,7 @@ class _Mapper:
         self.tool, self.payload = DEFAULT_TOOL, NO_PAYLOAD
         self.instructions, self.notes = [], list(module.notes)
         self.kept = []   # MoveAbsJ lines whose tool0 kept the active tool
+        self.warned = set()   # tooldata whose mass differs from the cell tool's (noted once)
 
     def add(self, fields, comment, line):
         self.instructions.append(ImportedInstruction(fields, comment, line=line))
@@ -118,6 +119,11 @@ class _Mapper:
                 self.kept.append(m.line)
                 return
             raise
+        mass, cell_mass = tooldata.value[2][0], self.equipment.tools[name][2]
+        if m.tool != "tool0" and abs(mass - cell_mass) > 1e-6 and m.tool not in self.warned:
+            self.warned.add(m.tool)
+            self.notes.append(f"{where}: tooldata {tooldata.name}'s mass {mass:g} kg is not the "
+                              f"cell's tool {name}'s {cell_mass:g} kg; the cell's is used")
         if name != self.tool:
             self.tool = name
             self.add({"tool": name}, f"{m.rapid} line {m.line}: tool {tooldata.name}"
