@@ -275,8 +275,8 @@ def test_refusal_writes_nothing_and_keeps_the_old_file(tmp_path):
 
 
 def test_unknown_suffix_is_bad_input(tmp_path):
-    with pytest.raises(ProgramError, match=r"unknown program language '\.src'.*\.mod"):
-        import_program(path=_write(tmp_path, "x", "a.src"), workcell=WORKCELLS / "irb2400_weld")
+    with pytest.raises(ProgramError, match=r"unknown program language '\.ls'.*\.mod"):
+        import_program(path=_write(tmp_path, "x", "a.ls"), workcell=WORKCELLS / "irb2400_weld")
 
 
 def test_routine_data_and_an_inline_robtarget():
