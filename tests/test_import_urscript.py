@@ -471,3 +471,21 @@ def test_mutated_programs_are_bad_input_or_read(language):
             parse("".join(text), path=path)
         except ProgramError:
             pass
+
+
+def test_export_labels_name_points_and_revisits_reuse_them(ur_cell):
+    """A literal under '# instruction k: kind NAME' is the point NAME; the same values
+    again reuse it, other values (or a pose where NAME was a joint list) get NAME_."""
+    q = "[0, -1.5, 1.5, -1.5, -1.5, 0]"
+    pose = "p[-0.45, -0.15, 0.0, 0, 3.14159265358979, 0]"
+    text = ("def m():\n"
+            f"  # instruction 0: movej ready (verified duration 1 s)\n  movej({q})\n"
+            f"  # instruction 1: movel ready (verified duration 1 s)\n  movel({pose})\n"
+            f"  # instruction 2: movej ready (verified duration 1 s)\n  movej({q})\n"
+            f"  # instruction 3: movel ready (verified duration 1 s)\n  movel({pose})\n"
+            "end\n")
+    program, _ = import_program(path=_write(ur_cell, text), workcell=ur_cell)
+    program = yaml.safe_load(program)
+    assert list(program["points"]) == ["ready", "ready_"]
+    assert [i.get("movej") or i.get("movel") for i in program["instructions"]] == \
+        ["ready", "ready_", "ready", "ready_"]

@@ -30,9 +30,8 @@ from crobots_drake.importers.equipment_match import (
 from crobots_drake.importers.program_text import (
     ImportedInstruction, ImportedPoint, ImportedProgram)
 from crobots_drake.importers.rapid import QUAT_NORM_TOL, UNUSED, parse_rapid, robtarget_pose
+from crobots_drake.program import MAX_TCP_SPEED_MM_S
 from crobots_drake.workcell.equipment import DEFAULT_TOOL, NO_PAYLOAD
-
-MAX_TCP_SPEED_MM_S = 10000.0   # the program format's largest TCP speed
 
 
 def _world_point(target, X_WB, path):

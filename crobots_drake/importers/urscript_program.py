@@ -39,10 +39,9 @@ from crobots_drake.importers.equipment_match import (
 from crobots_drake.importers.program_text import (
     ImportedInstruction, ImportedPoint, ImportedProgram)
 from crobots_drake.importers.urscript import parse_urscript
+from crobots_drake.program import MAX_TCP_SPEED_MM_S, MIN_SPEED
 from crobots_drake.workcell.equipment import DEFAULT_TOOL, NO_PAYLOAD
 
-MIN_SPEED = 1e-3          # crobots' smallest speed fraction
-MAX_TCP_SPEED_MM_S = 10000.0
 
 
 def rotation_vector_matrix(r):
@@ -110,15 +109,16 @@ class _Mapper:
         key = (target.name, target.line)
         if key in self.names:
             return self.names[key]
-        same = self.values.get(target.name)
-        if same is not None and same[0] == target.kind and same[1] == list(target.values):
-            self.names[key] = target.name   # a literal revisiting a named point
-            return target.name
+        seen = self.values.setdefault(target.name, [])   # points of this name's label
+        for kind, values, name in seen:
+            if kind == target.kind and values == list(target.values):
+                self.names[key] = name   # a literal revisiting a point of its label
+                return name
         name = target.name
         used = {p.name for p in self.points}
         while name in used:
             name = f"{name}_"
-        self.values.setdefault(name, (target.kind, list(target.values)))
+        seen.append((target.kind, list(target.values), name))
         if target.kind == "pose":
             fields, comment = _world_point(target, self.X_WB)
         else:
