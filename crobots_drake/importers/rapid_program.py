@@ -15,7 +15,8 @@ cell's output / input whose ``controller_name`` (else its name) is ``sig``.
 Tools and loads: a move's tool (``tool0`` = the flange, or a declared
 tooldata) is the cell's tool with that tframe (1e-6 m, 1e-6 rad: the
 robot's own tool is ``default``; ``tool0`` is it only when the robot has no
-tool); a change of tool is a ``tool:`` instruction before the move. A
+tool); a change of tool is a ``tool:`` instruction before the move (a
+tooldata mass other than the cell tool's is noted: the cell's is used). A
 MoveAbsJ's joint target does not depend on the tool, so its ``tool0`` keeps
 the active tool (noted). ``GripLoad`` of a loaddata is ``payload:`` of the
 cell's payload of that mass (and cog, tool frame; 1e-6), ``load0`` is
