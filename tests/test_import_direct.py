@@ -77,7 +77,8 @@ def test_messages_name_the_controller_file_and_line(tmp_path, ur_cell):
     assert "outside the working range" in err.stderr
     bad = tmp_path / "bad.script"
     bad.write_text(HAND_SCRIPT.replace("  sleep(t_grip)\n", "  movep(pick)\n"))
-    assert f"{bad}:21: movep()" in assert_one_line_error(crobots("check", ur_cell, bad), 2)
+    line = HAND_SCRIPT.splitlines().index("  sleep(t_grip)") + 1
+    assert f"{bad}:{line}: movep()" in assert_one_line_error(crobots("check", ur_cell, bad), 2)
 
 
 def test_verify_reads_a_script(tmp_path, ur_cell):
