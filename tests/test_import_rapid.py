@@ -435,6 +435,13 @@ def test_tool_and_load_changes(tmp_path, io_cell):
     _, notes = import_program(path=_write(tmp_path, heavy), workcell=io_cell)
     assert any("tooldata tScanner's mass 1.5 kg is not the cell's tool scanner's 1 kg" in n
                for n in notes)
+    # A massless tool is written with tool0's 0.001 kg: not a different mass.
+    light = (io_cell / "workcell.yaml").read_text().replace(
+        "rpy_deg: [0, 90, 0], mass: 1.0}", "rpy_deg: [0, 90, 0], mass: 0.0}")
+    (io_cell / "workcell.yaml").write_text(light)
+    _, notes = import_program(path=_write(tmp_path, TOOL_MODULE.replace(
+        "[1,[0,0,100]", "[0.001,[0,0,100]")), workcell=io_cell)
+    assert not any("mass" in n for n in notes)
 
 
 @pytest.mark.parametrize("body, decl, construct", [

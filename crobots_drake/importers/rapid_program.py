@@ -84,6 +84,10 @@ def _joint_point(target, robot, path):
                                 f"(deg/mm) in {who}")
 
 
+#: The mass RAPID gives a massless tool (tool0's): a tooldata this light is massless.
+ABB_MIN_MASS_KG = 0.001
+
+
 def _tool_frame(tooldata):
     """(R_FT (3, 3), p_FT (3,) m) of a tooldata's tframe (mm, quaternion w, x, y, z)."""
     from pydrake.common.eigen_geometry import Quaternion
@@ -120,7 +124,9 @@ class _Mapper:
                 return
             raise
         mass, cell_mass = tooldata.value[2][0], self.equipment.tools[name][2]
-        if m.tool != "tool0" and abs(mass - cell_mass) > 1e-6 and m.tool not in self.warned:
+        massless = max(mass, cell_mass) <= ABB_MIN_MASS_KG + 1e-9   # tool0's 0.001 kg
+        if m.tool != "tool0" and abs(mass - cell_mass) > 1e-6 and not massless \
+                and m.tool not in self.warned:
             self.warned.add(m.tool)
             self.notes.append(f"{where}: tooldata {tooldata.name}'s mass {mass:g} kg is not the "
                               f"cell's tool {name}'s {cell_mass:g} kg; the cell's is used")
