@@ -13,6 +13,7 @@ References, independent of the importer:
   program's resolved targets (1e-6 rad) and waits.
 """
 
+import json
 import math
 
 import numpy as np
@@ -29,7 +30,7 @@ from crobots_drake.importers.rapid import parse_rapid
 HAND_MODULE = """MODULE  WeldSeam
   !***********************************************************
   ! Fillet weld of the T-joint, taught by hand (not by crobots)
-  !***********************************************************
+  PERS tooldata tTorch := [TRUE, [[0, 0, 300], [1, 0, 0, 0]], [2, [0, 0, 150], [1, 0, 0, 0], 0, 0, 0]];
   CONST speeddata vWeld := [ 20, 500, 5000, 1000 ];   ! 20 mm/s along the seam
   CONST zonedata zApproach:=[FALSE,10,15,15,1.5,15,1.5];
   CONST jointtarget jHome:=[[0,0,60,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
@@ -44,13 +45,13 @@ HAND_MODULE = """MODULE  WeldSeam
 
   PROC main()
     MoveAbsJ jHome\\NoEOffs, v1000, fine, tool0;
-    MoveJ pApproach, v500, zApproach, tool0\\WObj:=wobj0;
-    MoveL pSeamStart,v100,fine,tool0;
+    MoveJ pApproach, v500, zApproach, tTorch\\WObj:=wobj0;
+    MoveL pSeamStart,v100,fine,ttorch;
     WaitTime 0.5;      ! arc start
     MoveL pSeamEnd, vWeld,
-          fine, tool0;
+          fine, tTorch;
     WaitTime \\InPos, 0.25;
-    movel PRETRACT, v200, z10, tool0;
+    movel PRETRACT, v200, z10, tTorch;
     MoveAbsJ jHome,v1000,fine,tool0;
   ENDPROC
 ENDMODULE
@@ -119,8 +120,13 @@ def test_robtargets_map_through_X_WB(tmp_path):
     assert program["instructions"][6]["movel"] == "pRetract"   # RAPID names ignore case
     assert any("zone zApproach treated as a stop" in n and "line 19" in n for n in notes)
     assert any("zone z10 treated as a stop" in n and "line 25" in n for n in notes)
-    assert any("not yet honoured" in n for n in notes)
+    assert any("MoveJ/MoveAbsJ speeds" in n and "lines 18, 19, 26" in n for n in notes)
     assert "v_tcp 20 mm/s" in program_text and "vWeld" in program_text
+    # MoveL v_tcp is the movel's TCP speed (v100, vWeld = 20, v200 mm/s: ABB's table).
+    assert [ins.get("tcp_speed_mm_s") for ins in program["instructions"] if "movel" in ins] \
+        == [100.0, 20.0, 200.0]
+    # tTorch's tframe is the cell's own torch (0.30 m along z): no tool change.
+    assert not any("tool" in ins for ins in program["instructions"])
 
 
 def _write(folder, text, name="prog.mod"):
@@ -135,7 +141,7 @@ def test_hand_module_checks_and_resolves_to_the_robtargets(tmp_path, weld_scene)
     from crobots_drake.program import tcp_rotation_W
     proc, src, out = _import(tmp_path, HAND_MODULE, WORKCELLS / "irb2400_weld")
     assert proc.returncode == 0, proc.stderr
-    assert "treated as a stop" in proc.stderr and "not yet honoured" in proc.stderr
+    assert "treated as a stop" in proc.stderr and "MoveJ/MoveAbsJ speeds" in proc.stderr
     check = crobots("check", WORKCELLS / "irb2400_weld", out)
     assert check.returncode == 0, check.stdout + check.stderr
     program = _resolved(weld_scene, out)
@@ -206,6 +212,8 @@ def _main(body, decl=""):
     return f"MODULE M\n{decl}  PROC main()\n{body}  ENDPROC\nENDMODULE\n"
 
 
+#: The weld cell's own torch as a tooldata: 300 mm along the flange's z.
+TORCH = "  PERS tooldata tTorch:=[TRUE,[[0,0,300],[1,0,0,0]],[2,[0,0,150],[1,0,0,0],0,0,0]];\n"
 P1 = "  CONST robtarget p1:=[[900,0,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];\n"
 
 
@@ -218,8 +226,26 @@ P1 = "  CONST robtarget p1:=[[900,0,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,
     (_main("    FOR i FROM 1 TO 3 DO\n", P1), 4, "FOR"),
     (_main("    IF TRUE THEN\n", P1), 4, "IF"),
     (_main("    my_routine;\n", P1), 4, "my_routine: not yet supported"),
-    (_main("    SetDO do_gripper, 1;\n", P1), 4, "SetDO: I/O is not yet supported"),
-    (_main("    Reset do_gripper;\n", P1), 4, "Reset: I/O is not yet supported"),
+    (_main("    WaitDI di_part, 1;\n", P1), 4, "without \\MaxTime the wait is unbounded"),
+    (_main("    WaitDI di_part, 1 \\MaxTime:=2 \\TimeFlag:=flag;\n", P1), 4,
+     "\\TimeFlag:=flag: not a bool declared"),
+    (_main("    WaitDI di_part, 1 \\TimeFlag:=flag;\n", P1 + "  VAR bool flag;\n"), 5,
+     "without \\MaxTime"),
+    (_main("    WaitDI di_part, 1 \\Visualize;\n", P1), 4, "\\Visualize"),
+    (_main("    SetDO do_gripper, 2;\n", P1), 4, "the value must be 1 or 0"),
+    (_main("    SetDO \\SDelay:=0.2, do_gripper, 1;\n", P1), 4, "\\SDelay"),
+    (_main("    PulseDO do_gripper;\n", P1), 4, "PulseDO: not yet supported"),
+    (_main("    MoveL p1, v100, fine, tGun;\n", P1), 4, "unknown tooldata 'tGun'"),
+    (_main("    GripLoad lPart;\n", P1), 4, "GripLoad lPart"),
+    (_main("    MoveL p1, v100, fine, tool0;\n",
+           P1 + "  PERS tooldata t:=[FALSE,[[0,0,300],[1,0,0,0]],[2,[0,0,1],[1,0,0,0],0,0,0]];\n"),
+     3, "robhold FALSE"),
+    (_main("    MoveL p1, v100, fine, tool0;\n",
+           P1 + "  PERS tooldata t:=[TRUE,[[0,0,300],[1,0,0]],[2,[0,0,1],[1,0,0,0],0,0,0]];\n"),
+     3, "expected [robhold"),
+    (_main("    MoveL p1, v100, fine, tool0;\n",
+           P1 + "  PERS wobjdata w:=[FALSE,TRUE,\"\",[[0,0,0],[1,0,0,0]],[[0,0,0],[1,0,0,0]]];\n"),
+     3, "wobjdata declarations are not yet supported"),
     (_main("    MoveL p1, v123, fine, tool0;\n", P1), 4, "unknown speeddata 'v123'"),
     (_main("    MoveL p1, v100, fine, tool0\\WObj:=wobjTable;\n", P1), 4, "WObj"),
     ("MODULE M\n" + P1 + "  PROC main()\n    MoveL p1, v100, fine, tool0;\nENDMODULE\n",
@@ -271,8 +297,8 @@ def test_routine_data_and_an_inline_robtarget():
 
 def test_a_robtarget_named_like_a_yaml_bool_and_a_bad_quaternion(tmp_path):
     """A point named ``on`` stays a name; a quaternion of norm 1.01 is refused."""
-    body = "    MoveL on, v100, fine, tool0;\n"
-    decl = P1.replace(" p1:=", " on:=")
+    body = "    MoveL on, v100, fine, tTorch;\n"
+    decl = P1.replace(" p1:=", " on:=") + TORCH
     text, _ = import_program(path=_write(tmp_path, _main(body, decl)),
                              workcell=WORKCELLS / "irb2400_weld")
     program = yaml.safe_load(text)
@@ -294,3 +320,148 @@ def test_a_four_axis_scara_reads_a_prismatic_axis_in_mm(tmp_path):
         "shoulder_deg": 10.0, "elbow_deg": 90.0, "quill_mm": 50.0, "tool_roll_deg": -30.0}
     with pytest.raises(ProgramError, match=r"prog\.mod:2: jointtarget j: axes 5\.\.6 .* 4 joints"):
         import_program(path=_write(tmp_path, module("10,90,50,-30,5,0")), workcell=cell)
+
+
+# -- I/O, tools and loads -----------------------------------------------------
+EQUIPMENT = """tools:
+  scanner: {p_WristTcp: [0.05, 0, 0.2], rpy_deg: [0, 90, 0], mass: 1.0}
+payloads:
+  coupon: {mass: 0.8, p_com: [0, 0, 0.02]}
+outputs:
+  arc_on: {number: 2, controller_name: doArcOn}
+  gas: {number: 3}
+inputs:
+  arc_ok: {number: 1, controller_name: diArcEst}
+"""
+
+# A weld with I/O, by hand: the arc started by a named output, its
+# establishment waited for at most 1.5 s, the torch as a tooldata.
+IO_MODULE = """MODULE WeldIO
+  ! Arc weld with gas and arc I/O -- written by hand
+  PERS tooldata tTorch := [TRUE,[[0,0,300],[1,0,0,0]],[2,[0,0,150],[1,0,0,0],0,0,0]];
+  CONST speeddata vSeam := [ 15, 500, 5000, 1000 ];   ! mm/s along the seam
+  VAR bool crb_timed_out;
+  CONST jointtarget jHome:=[[0,0,60,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pApproach:=[[900,-150,1000],[0.382683,0,0.92388,0],[-1,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pSeamStart:=[[1083,-150,772],[0.382683,0,0.92388,0],[-1,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pSeamEnd:=[[1083,150,772],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget pRetract:=[[900,150,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  PROC main()
+    MoveAbsJ jHome\\NoEOffs, v1000, fine, tool0;
+    MoveJ pApproach, v500, fine, tTorch;
+    MoveL pSeamStart, v100, fine, tTorch;
+    Set gas;
+    SetDO doArcOn, 1;                      ! strike the arc
+    WaitDI diArcEst, 1 \\MaxTime:=1.5\\TimeFlag:=crb_timed_out;
+    MoveL pSeamEnd, vSeam, fine, tTorch;
+    SetDO doArcOn,0;
+    Reset gas;
+    MoveL pRetract, v200, fine, tTorch;
+    MoveAbsJ jHome, v1000, fine, tool0;
+  ENDPROC
+ENDMODULE
+"""
+
+
+@pytest.fixture
+def io_cell(make_cell):
+    folder = make_cell("irb2400_weld")
+    path = folder / "workcell.yaml"
+    path.write_text(path.read_text() + EQUIPMENT)
+    return folder
+
+
+def test_io_module_imports_and_checks(tmp_path, io_cell):
+    """Set/SetDO/Reset by controller name (else the cell's name), WaitDI \\MaxTime as a
+    wait_input of 1.5 s (timed as 1.5 s), the named speeddata as the seam's TCP speed,
+    tTorch = the cell's own torch (no tool instruction); `crobots check` exit 0."""
+    proc, src, out = _import(tmp_path, IO_MODULE, io_cell)
+    assert proc.returncode == 0, proc.stderr
+    ins = yaml.safe_load(out.read_text())["instructions"]
+    assert ins == [
+        {"movej": "jHome", "speed": 1.0}, {"movej": "pApproach", "speed": 1.0},
+        {"movel": "pSeamStart", "speed": 1.0, "tcp_speed_mm_s": 100.0},
+        {"set_output": {"name": "gas", "value": True}},
+        {"set_output": {"name": "arc_on", "value": True}},
+        {"wait_input": {"name": "arc_ok", "value": True, "timeout": 1.5}},
+        {"movel": "pSeamEnd", "speed": 1.0, "tcp_speed_mm_s": 15.0},
+        {"set_output": {"name": "arc_on", "value": False}},
+        {"set_output": {"name": "gas", "value": False}},
+        {"movel": "pRetract", "speed": 1.0, "tcp_speed_mm_s": 200.0},
+        {"movej": "jHome", "speed": 1.0}]
+    check = crobots("check", io_cell, out, "--json")
+    assert check.returncode == 0, check.stdout + check.stderr
+    report = json.loads(check.stdout)
+    assert report["ok"]
+    wait = report["instructions"][5]
+    assert wait["label"].startswith("5: wait_input arc_ok")
+    assert wait["duration"] == pytest.approx(1.5, abs=1e-12)
+
+
+TOOL_MODULE = """MODULE Tools
+  PERS tooldata tTorch:=[TRUE,[[0,0,300],[1,0,0,0]],[2,[0,0,150],[1,0,0,0],0,0,0]];
+  PERS tooldata tScanner:=[TRUE,[[50,0,200],[0.70710678118654757,0,0.70710678118654757,0]],
+                           [1,[0,0,100],[1,0,0,0],0,0,0]];
+  TASK PERS loaddata lCoupon:=[0.8,[0,0,20],[1,0,0,0],0,0,0];
+  CONST jointtarget j0:=[[0,0,60,0,30,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  CONST robtarget p1:=[[900,0,1000],[0.382683,0,0.92388,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
+  PROC main()
+    MoveJ p1, v500, fine, tScanner;
+    GripLoad lCoupon;
+    MoveL p1, v100, fine, tScanner;
+    GripLoad load0;
+    MoveL p1, v100, fine, tTorch;
+    MoveAbsJ j0, v100, fine, tool0;
+  ENDPROC
+ENDMODULE
+"""
+
+
+def test_tool_and_load_changes(tmp_path, io_cell):
+    """tScanner's tframe (50, 0, 200) mm, Ry(90 deg) is the cell's scanner: a tool:
+    before the move; GripLoad of 0.8 kg at (0, 0, 20) mm is coupon, load0 none;
+    tTorch returns to the robot's own torch (default); MoveAbsJ's tool0 keeps it."""
+    text, notes = import_program(path=_write(tmp_path, TOOL_MODULE), workcell=io_cell)
+    ins = yaml.safe_load(text)["instructions"]
+    assert ins == [{"tool": "scanner"}, {"movej": "p1", "speed": 1.0},
+                   {"payload": "coupon"},
+                   {"movel": "p1", "speed": 1.0, "tcp_speed_mm_s": 100.0},
+                   {"payload": "none"}, {"tool": "default"},
+                   {"movel": "p1", "speed": 1.0, "tcp_speed_mm_s": 100.0},
+                   {"movej": "j0", "speed": 1.0}]
+    assert any("MoveAbsJ with tool0 kept the active tool" in n and "14" in n for n in notes)
+    assert not any("mass" in n for n in notes)   # tScanner 1 kg, tTorch 2 kg: the cell's
+    heavy = TOOL_MODULE.replace("[1,[0,0,100]", "[1.5,[0,0,100]")
+    _, notes = import_program(path=_write(tmp_path, heavy), workcell=io_cell)
+    assert any("tooldata tScanner's mass 1.5 kg is not the cell's tool scanner's 1 kg" in n
+               for n in notes)
+    # A massless tool is written with tool0's 0.001 kg: not a different mass.
+    light = (io_cell / "workcell.yaml").read_text().replace(
+        "rpy_deg: [0, 90, 0], mass: 1.0}", "rpy_deg: [0, 90, 0], mass: 0.0}")
+    (io_cell / "workcell.yaml").write_text(light)
+    _, notes = import_program(path=_write(tmp_path, TOOL_MODULE.replace(
+        "[1,[0,0,100]", "[0.001,[0,0,100]")), workcell=io_cell)
+    assert not any("mass" in n for n in notes)
+
+
+@pytest.mark.parametrize("body, decl, construct", [
+    ("    MoveL p1, v100, fine, tool0;\n", "",
+     "MoveL with tool tool0: no tool of the cell has this TCP frame (p [0, 0, 0] mm"),
+    ("    MoveL p1, v100, fine, tGun;\n",
+     "  PERS tooldata tGun:=[TRUE,[[0,0,250],[1,0,0,0]],[2,[0,0,1],[1,0,0,0],0,0,0]];\n",
+     "MoveL with tool tGun: no tool of the cell has this TCP frame (p [0, 0, 250] mm"),
+    ("    SetDO doGripper, 1;\n", "", "SetDO doGripper: no output of the cell is 'doGripper'"),
+    ("    Set arc_on;\n", "", "Set arc_on: no output of the cell is 'arc_on'"),
+    ("    WaitDI diPart, 1\\MaxTime:=2;\n", "", "WaitDI diPart: no input of the cell is"),
+    ("    GripLoad lBig;\n", "  PERS loaddata lBig:=[5,[0,0,20],[1,0,0,0],0,0,0];\n",
+     "GripLoad lBig (5 kg): no payload of the cell has mass 5 kg"),
+    ("    GripLoad lOff;\n", "  PERS loaddata lOff:=[0.8,[0,0,50],[1,0,0,0],0,0,0];\n",
+     "centre of gravity [0, 0, 50] mm (TCP frame) is not the payload's"),
+])
+def test_cell_refusals_name_the_value(tmp_path, io_cell, body, decl, construct):
+    """A tool, signal or load the cell does not have is refused, naming it (line 5 or 6)."""
+    text = _main(body, P1 + TORCH + decl)
+    with pytest.raises(ProgramError) as e:
+        import_program(path=_write(tmp_path, text), workcell=io_cell)
+    line = 6 if decl else 5
+    assert f"prog.mod:{line}: " in str(e.value) and construct in str(e.value), str(e.value)
