@@ -548,15 +548,10 @@ def _check_movel_branch(*, scene, instruction, point, start, where):
 
 
 def scene_for_load(scene, *, tool, payload, where=""):
-    """The scene of ``scene``'s cell with ``tool`` (a name of the cell's tools or
-    DEFAULT_TOOL) and ``payload`` (a name of its payloads, or None) active.
-
-    The base scene (the robot's own tool, no payload) is ``scene`` itself.
-    Until a scene per load exists, another tool or a payload is refused.
-    """
-    if tool == DEFAULT_TOOL and payload is None:
-        return scene
-    raise ProgramError(f"{where}: tool and payload changes are not built yet")
+    """The scene of ``scene``'s cell with ``tool`` and ``payload`` active
+    (:func:`crobots_drake.workcell.loads.scene_for_load`: built once, cached)."""
+    from crobots_drake.workcell.loads import scene_for_load as build
+    return build(scene, tool=tool, payload=payload, where=where)
 
 
 def resolve_program(*, program, scene):

@@ -74,6 +74,8 @@ class InstructionReport:
     peak_acceleration: list | None = None  # |q̈| / limit per joint
     peak_torque: list | None = None        # |τ| / limit per joint
     error: str | None = None               # unreachable, singular, limit
+    tool: str = "default"                  # the active tool ("default": the robot's own)
+    payload: str | None = None             # the carried payload, None for none
 
     @property
     def duration(self):
@@ -145,6 +147,7 @@ class CheckReport:
                  "peak_velocity": i.peak_velocity,
                  "peak_acceleration": i.peak_acceleration,
                  "peak_torque": i.peak_torque,
+                 "tool": i.tool, "payload": i.payload,
                  "error": i.error}
                 for i in self.instructions],
             "num_queries": self.num_queries,

@@ -94,7 +94,7 @@ MIN_STEP = 1e-7
 
 
 def simulate(*, diagram, duration, q0=None, v0=None, simulator_config=None,
-             state_bound=1e3, check_interval=0.01, max_wall_time=None):
+             state_bound=1e3, check_interval=0.01, max_wall_time=None, t_start=0.0):
     """Runs a :func:`MakeControlledArm` diagram from rest or a given state.
 
     Parameters
@@ -116,6 +116,9 @@ def simulate(*, diagram, duration, q0=None, v0=None, simulator_config=None,
     max_wall_time : float, optional
         Wall-clock budget (s); the run stops with SimulationFailedError once
         it is spent. None = no budget.
+    t_start : float
+        The time (s) the run starts at (the reference's time): a piece of a
+        longer run, from the state the previous piece ended in (q0, v0).
 
     Returns
     -------
@@ -156,6 +159,9 @@ def simulate(*, diagram, duration, q0=None, v0=None, simulator_config=None,
         integrator.set_requested_minimum_step_size(MIN_STEP)
         integrator.set_throw_on_minimum_step_size_violation(True)
     root = simulator.get_mutable_context()
+    if not (isinstance(t_start, (int, float)) and math.isfinite(t_start) and t_start >= 0):
+        raise SimulationError(f"t_start: must be >= 0 s, got {t_start!r}")
+    root.SetTime(float(t_start))
     plant_context = plant.GetMyMutableContextFromRoot(root)
     x_d0 = controller.GetInputPort("desired_state").Eval(
         controller.GetMyContextFromRoot(root))
@@ -182,7 +188,7 @@ def simulate(*, diagram, duration, q0=None, v0=None, simulator_config=None,
     start = time.perf_counter()
     try:
         simulator.Initialize()
-        t, end = 0.0, float(duration)
+        t, end = float(t_start), float(t_start) + float(duration)
         while t < end:
             t = min(t + check_interval, end)
             simulator.AdvanceTo(t)
@@ -223,6 +229,32 @@ def simulate(*, diagram, duration, q0=None, v0=None, simulator_config=None,
         last = logger.get_input_port().Eval(
             logger.GetMyContextFromRoot(root)).copy()
     return _collect(diagram, root, plant, ours, n, wall, last, sat_time)
+
+
+def concatenate(results):
+    """One SimulationResult of consecutive pieces (each starting where the one
+    before ended): rows joined in time, the shared boundary sample kept once
+    (the later piece's: the state is the same, the torque is the new load's),
+    saturated and wall times summed."""
+    if len(results) == 1:
+        return results[0]
+    rows = ("ts", "q", "v", "q_d", "v_d", "e", "tau_total", "tau_feedforward", "tau_pid",
+            "tau_relay", "tau_friction", "tau_plant_friction", "saturated")
+    keep = []
+    for k, r in enumerate(results):
+        if k + 1 < len(results):
+            keep.append(r.ts < results[k + 1].ts[0] - 1e-12)
+        else:
+            keep.append(np.ones(len(r.ts), dtype=bool))
+    first = results[0]
+    joined = {}
+    for name in rows:
+        parts = [getattr(r, name) for r in results]
+        joined[name] = (None if any(p is None for p in parts)
+                        else np.concatenate([p[m] for p, m in zip(parts, keep)]))
+    return dataclasses.replace(
+        first, **joined, saturated_time=np.sum([r.saturated_time for r in results], axis=0),
+        wall_time=float(sum(r.wall_time for r in results)))
 
 
 def _log(diagram, root, name):

@@ -8,6 +8,9 @@ with its rigorous per-segment joint-speed bounds, or the piecewise-linear log
 (each interval's exact slope). Between two checked configurations no point of
 the robot moves farther than the clearance measured at the first
 (:mod:`crobots_drake.collision`), so a thin obstacle cannot be stepped over.
+Each window is checked by the checker of its instruction's load scene (the
+active tool and payload: :meth:`Session.checker_for`), so a carried part's
+geometry is checked against the cell like the tool.
 """
 
 import math
@@ -31,7 +34,7 @@ def _static_clearance(checker, q):
     return c.distance, [c.body_a, c.body_b] if c.body_a else []
 
 
-def check_motion(*, checker, windows, q_of_t, sweep):
+def check_motion(*, checker, windows, q_of_t, sweep, checkers=None):
     """Certified check of a motion, window by window (one per instruction).
 
     Each window's minimum clearance comes from the sweep's certified search
@@ -52,6 +55,9 @@ def check_motion(*, checker, windows, q_of_t, sweep):
         The motion, for the still windows.
     sweep : callable (window index k) -> collision.TrajectoryCheck
         The certified check of moving window k.
+    checkers : list of collision.CertifiedChecker, optional
+        The checker of each window (its load scene: the tool and payload
+        active in it); default ``checker`` for every window.
 
     Returns
     -------
@@ -59,12 +65,14 @@ def check_motion(*, checker, windows, q_of_t, sweep):
     """
     tol = checker.clearance_tolerance
     reports, collisions = [], []
-    q0 = checker.num_queries
+    checkers = [checker] * len(windows) if checkers is None else list(checkers)
+    distinct = list({id(c): c for c in [checker, *checkers]}.values())
+    q0 = [c.num_queries for c in distinct]
     for k, w in enumerate(windows):
         t0, t1 = w.t_start, w.t_end
         first = None
         if not w.moving or t1 - t0 <= 0.0:
-            d, bodies = _static_clearance(checker, q_of_t(t0))
+            d, bodies = _static_clearance(checkers[k], q_of_t(t0))
             t_min, lower = t0, d
             if d < tol:
                 first = (t0, bodies, d)
@@ -88,10 +96,11 @@ def check_motion(*, checker, windows, q_of_t, sweep):
         reports.append(InstructionReport(
             index=w.index, label=w.label, kind=w.kind, t_start=t0, t_end=t1,
             min_clearance=d, min_clearance_time=t_min, min_clearance_bodies=bodies,
-            clearance_tolerance=tol, min_clearance_lower_bound=lower, collision=collision))
+            clearance_tolerance=tol, min_clearance_lower_bound=lower, collision=collision,
+            tool=getattr(w, "tool", "default"), payload=getattr(w, "payload", None)))
         if collision is not None:
             collisions.append(collision)
-    return reports, collisions, checker.num_queries - q0
+    return reports, collisions, sum(c.num_queries - n for c, n in zip(distinct, q0))
 
 
 def overall_min(reports):
@@ -146,7 +155,12 @@ def _judge_limits(session, cycle, reports):
     return errors
 
 
-def planned_sweep(checker, cycle, *, refine_minimum=True, q_of_t=None):
+def window_checkers(session, windows):
+    """The checker of each window: that of its tool and payload's load scene."""
+    return [session.checker_for(w.tool, w.payload) for w in windows]
+
+
+def planned_sweep(checker, cycle, *, refine_minimum=True, q_of_t=None, checkers=None):
     """The windows of a planned cycle and the certified sweep of each.
 
     Returns ``(windows, sweep)``: ``sweep(k)`` is the certified check
@@ -155,14 +169,17 @@ def planned_sweep(checker, cycle, *, refine_minimum=True, q_of_t=None):
     :func:`check_planned` runs (and scripts/bench_collision.py times).
     ``q_of_t`` stands for the cycle's own q(t) (``cycle.position``): the same
     values, evaluated another way (a benchmark's recording one, say).
+    ``checkers``: a callable windows -> the checker of each (its load scene);
+    default ``checker`` for every window.
     """
     windows = planned_windows(cycle)
     q_of_t = cycle.position if q_of_t is None else q_of_t
+    of = [checker] * len(windows) if checkers is None else checkers(windows)
 
     def sweep(k):
         qd_max, knots = speed_bounds(cycle.segments[k])
         w = windows[k]
-        return checker.check_trajectory(
+        return of[k].check_trajectory(
             q_of_t=q_of_t, qd_max=qd_max, qd_knots=knots, t0=w.t_start,
             t1=w.t_end, segments=[(w.t_start, w.label)], refine_minimum=refine_minimum)
 
@@ -181,9 +198,11 @@ def check_planned(session, planned, *, timings=None):
     cycle = planned.cycle
     checker = session.checker
     t = time.perf_counter()
-    windows, sweep = planned_sweep(checker, cycle)
+    windows, sweep = planned_sweep(checker, cycle,
+                                   checkers=lambda ws: window_checkers(session, ws))
     reports, collisions, n = check_motion(checker=checker, windows=windows,
-                                          q_of_t=cycle.position, sweep=sweep)
+                                          q_of_t=cycle.position, sweep=sweep,
+                                          checkers=window_checkers(session, windows))
     timings["collision_check"] = time.perf_counter() - t
     errors = _judge_limits(session, cycle, reports)
     d, t_min, bodies = overall_min(reports)
@@ -202,17 +221,18 @@ def check_simulated(session, cycle, *, ts, qs):
     on each log interval is that interval's exact slope."""
     checker = session.checker
     windows, masks = simulated_windows(cycle, ts)
+    checkers = window_checkers(session, windows)
 
     def q_of_t(t):
         return np.array([np.interp(t, ts, qs[:, j]) for j in range(qs.shape[1])])
 
     def sweep(k):
         mask = masks[k]
-        return checker.check_path(times=ts[mask], qs=qs[mask],
-                                  labels=[windows[k].label] * (int(mask.sum()) - 1))
+        return checkers[k].check_path(times=ts[mask], qs=qs[mask],
+                                      labels=[windows[k].label] * (int(mask.sum()) - 1))
 
     reports, collisions, n = check_motion(checker=checker, windows=windows,
-                                          q_of_t=q_of_t, sweep=sweep)
+                                          q_of_t=q_of_t, sweep=sweep, checkers=checkers)
     d, t_min, bodies = overall_min(reports)
     return CheckReport(
         workcell=session.name, program=session.program_name, motion="simulated",

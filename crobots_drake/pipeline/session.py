@@ -40,6 +40,23 @@ class Session:
     checker: object
     program_path: Path
     program_file: object = None
+    # The checkers of the program's load scenes (workcell.loads), built on
+    # first use by :meth:`checker_for` with this checker's tolerance.
+    load_checkers: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    def checker_for(self, tool="default", payload=None, *, where=""):
+        """The certified checker of the load scene of ``tool`` and ``payload``
+        (:func:`crobots_drake.workcell.loads.scene_for_load`); the session's
+        own for the robot's own tool and no payload."""
+        from crobots_drake.workcell.loads import scene_for_load
+        scene = scene_for_load(self.scene, tool=tool, payload=payload, where=where)
+        if scene is self.scene:
+            return self.checker
+        key = scene.load
+        if key not in self.load_checkers:
+            self.load_checkers[key] = make_checker(
+                scene=scene, clearance_tolerance=self.checker.clearance_tolerance)
+        return self.load_checkers[key]
 
     @property
     def name(self):

@@ -28,6 +28,9 @@ class Window:
         Time span (s) from the start of the cycle.
     moving : bool
         Whether the robot moves in it (a still window is one configuration).
+    tool, payload : str, str or None
+        The instruction's active tool and payload (the settling window: the
+        last instruction's); the window is checked in their load scene.
     """
     index: int
     label: str
@@ -35,12 +38,15 @@ class Window:
     t_start: float
     t_end: float
     moving: bool
+    tool: str = "default"
+    payload: str | None = None
 
 
 def planned_windows(cycle):
     """The windows of a planned cycle, one per segment (instruction)."""
     return [Window(index=s.instruction.index, label=s.label, kind=s.instruction.kind,
-                   t_start=s.t_start, t_end=s.t_end, moving=s.path is not None)
+                   t_start=s.t_start, t_end=s.t_end, moving=s.path is not None,
+                   tool=s.instruction.tool, payload=s.instruction.payload)
             for s in cycle.segments]
 
 
@@ -57,13 +63,17 @@ def simulated_windows(cycle, ts):
     """
     ts = np.asarray(ts, float)
     n = len(cycle.segments)
-    spans = [(w.index, w.label, w.kind, w.t_start, w.t_end) for w in planned_windows(cycle)]
-    spans.append((n, f"{n}: settle", "settle", cycle.duration, float(ts[-1])))
+    planned = planned_windows(cycle)
+    last = planned[-1] if planned else Window(0, "", "", 0.0, 0.0, False)
+    spans = [(w.index, w.label, w.kind, w.t_start, w.t_end, w.tool, w.payload)
+             for w in planned]
+    spans.append((n, f"{n}: settle", "settle", cycle.duration, float(ts[-1]), last.tool,
+                  last.payload))
     windows, masks = [], []
-    for index, label, kind, t0, t1 in spans:
+    for index, label, kind, t0, t1, tool, payload in spans:
         mask = (ts >= t0 - 1e-12) & (ts <= t1 + 1e-12)
         windows.append(Window(index=index, label=label, kind=kind, t_start=t0, t_end=t1,
-                              moving=int(mask.sum()) >= 2))
+                              moving=int(mask.sum()) >= 2, tool=tool, payload=payload))
         masks.append(mask)
     return windows, masks
 

@@ -22,7 +22,9 @@ Each instruction becomes a joint-space path:
 Point-to-point moves stop at each taught point, as the thesis's did. Every
 move is timed by :func:`crobots_drake.planning.timing.time_parameterize`
 with the joint velocity, acceleration and torque limits (through Drake's
-inverse dynamics of the scene's plant, payload included), scaled by the
+inverse dynamics of the plant of the instruction's load scene,
+:func:`crobots_drake.workcell.loads.scene_for_load`: its tool and payload
+included; a movel's IK is of that scene's TCP), scaled by the
 instruction's speed override. A move to where the robot already is takes no
 time.
 """
@@ -291,8 +293,8 @@ def plan_cycle(*, scene, program):
     -------
     Cycle
     """
+    from crobots_drake.workcell.loads import instruction_scene
     robot = scene.robot
-    plant = scene.plant
     v, a, tau = robot.velocity_limits, robot.acceleration_limits, robot.effort_limits
     oriented = bool(scene.kinematics.has_orientation)
     q = program.q_start.copy()
@@ -305,10 +307,13 @@ def plan_cycle(*, scene, program):
                                     np.array([q, q])))
             t += ins.wait
             continue
+        # The scene of the instruction's tool and payload: its TCP for the
+        # line's IK, its plant (the load's mass) for the torque limits.
+        load = instruction_scene(scene, ins)
         if ins.kind == "movel":
             # The line's end joints are the segment's q_end; the program
             # (the stage's input) is never written into.
-            qs = _movel_waypoints(scene=scene, instruction=ins, q_start=q)
+            qs = _movel_waypoints(scene=load, instruction=ins, q_start=q)
         else:
             qs = np.array([q, ins.q])
         # Drop waypoints that do not move (a zero-length move takes no time).
@@ -322,7 +327,7 @@ def plan_cycle(*, scene, program):
         # a positioner's paths stay as they were (natural ends).
         ends = "not-a-knot" if ins.kind == "movel" and oriented else "natural"
         try:
-            path = time_parameterize(qs=qs, v_max=v, a_max=a, tau_max=tau, plant=plant,
+            path = time_parameterize(qs=qs, v_max=v, a_max=a, tau_max=tau, plant=load.plant,
                                      speed=ins.speed, spline_ends=ends)
         except LimitError as e:
             raise LimitError(f"{ins.where}: instruction {ins.label}: {e}", joint=e.joint,
@@ -342,15 +347,17 @@ def cycle_limits(*, scene, cycle, n=2001):
     Returns a list (one per segment) of dicts with "v", "a", "tau" arrays
     (dof,) or None for segments where the robot holds still.
     """
+    from crobots_drake.workcell.loads import instruction_scene
     robot = scene.robot
     out = []
     for seg in cycle.segments:
         if seg.path is None:
             out.append(None)
             continue
+        plant = instruction_scene(scene, seg.instruction).plant   # the load's torques
         out.append(check_limits(seg.path, v_max=robot.velocity_limits,
                                 a_max=robot.acceleration_limits,
-                                tau_max=robot.effort_limits, plant=scene.plant, n=n))
+                                tau_max=robot.effort_limits, plant=plant, n=n))
     return out
 
 

@@ -60,6 +60,9 @@ class RobotModel:
     tcp_frame: str = "tcp"
     file: object = None
     opw: object = None   # robot.opw_detect.OPWDetection of a 6-joint file, or None
+    # A carried payload (robot.payload.PayloadBody) welded to the TCP frame in
+    # every plant AddRobot builds; None for none.
+    payload: object = None
 
     # -- construction ------------------------------------------------------
     @classmethod
@@ -257,6 +260,9 @@ def AddRobot(plant, model, *, X_WB=None, name=ROBOT_INSTANCE):
         weld_root(plant, instance, X_WB)
     except SpecError as e:
         raise SpecError(f"{model.name}: {e}") from None
+    if model.payload is not None:
+        from crobots_drake.robot.payload import add_payload_body
+        add_payload_body(plant, instance, model.tcp_frame, model.payload)
     return instance
 
 

@@ -139,6 +139,11 @@ class ResolvedRobot:
     # None: the identity (controller values are the internal ones).
     convention: object = None
     model: str = ""           # the library model, "" for none
+    # The tool's centre of mass (3,) m in its mount frame (None: the middle of
+    # the tool) and its rotational inertia (3, 3) kg·m² about it (None: a
+    # point mass).
+    tool_p_com: np.ndarray | None = None
+    tool_inertia: np.ndarray | None = None
 
     @property
     def dof(self):
@@ -378,12 +383,50 @@ def resolve(spec):
     if np.any(np.abs(rpy) > 2.0 * math.pi + 1e-9):
         raise SpecError(f"tool.rpy_deg={list(tool.rpy_deg)} exceeds ±360 deg; the key "
                         "is in degrees", key=("tool", "rpy_deg"))
+    tool_p_com = None
+    if tool.p_com is not None:
+        if isinstance(tool.p_com, (str, bytes)) or len(tool.p_com) != 3:
+            raise SpecError(f"tool.p_com must have 3 values (m), got {tool.p_com!r}",
+                            key=("tool", "p_com"))
+        tool_p_com = np.array([_finite(v, "tool.p_com", ("tool", "p_com"))
+                               for v in tool.p_com])
+        if np.linalg.norm(tool_p_com) > 2.0:
+            raise SpecError(f"tool.p_com={tool_p_com.tolist()} m is over 2 m from the mount",
+                            key=("tool", "p_com"))
+    tool_inertia = None
+    if tool.inertia is not None:
+        tool_inertia = rotational_inertia(tool.inertia, "tool.inertia", ("tool", "inertia"))
     return ResolvedRobot(
         configuration=config.name, name=spec.name or config.name,
         dimensions=dims, chain=chain, joints=tuple(joints),
         link_masses=link_masses, payload=payload, p_WristTcp=p_WristTcp,
         tool_mass=tool_mass, tool_radius=tool_radius, wrist=wrist,
-        R_FlangeTcp=rpy_rotation(rpy), convention=convention, model=spec.model)
+        R_FlangeTcp=rpy_rotation(rpy), convention=convention, model=spec.model,
+        tool_p_com=tool_p_com, tool_inertia=tool_inertia)
+
+
+def rotational_inertia(values, what, key=()):
+    """``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` (kg·m²) -> the (3, 3) rotational inertia.
+
+    Raises
+    ------
+    SpecError
+        Not six finite numbers, or not a rigid body's: a negative principal
+        moment or I1 + I2 < I3 (tolerance 1e-12 kg·m² and 1e-9 relative).
+    """
+    if isinstance(values, (str, bytes)) or not isinstance(
+            values, (collections.abc.Sequence, np.ndarray)) or len(values) != 6:
+        raise SpecError(f"{what} must be six numbers Ixx, Iyy, Izz, Ixy, Ixz, Iyz (kg·m²), "
+                        f"got {_show(values)}", key=key)
+    ixx, iyy, izz, ixy, ixz, iyz = (_finite(v, what, key) for v in values)
+    I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    moments = np.linalg.eigvalsh(I)
+    tol = 1e-12 + 1e-9 * float(np.max(np.abs(moments)))
+    if moments[0] < -tol or moments[0] + moments[1] < moments[2] - tol:
+        raise SpecError(f"{what}={[float(v) for v in values]} kg·m² is not a rigid body's: "
+                        f"its principal moments {[float(f'{m:.6g}') for m in moments]} must "
+                        "be >= 0 and satisfy I1 + I2 >= I3", key=key)
+    return I
 
 
 def _renamed_joints(chain, names):

@@ -11,8 +11,9 @@ string concatenation. Its structure, for every configuration:
 - the joints in plant order with position, velocity and effort limits;
 - ``wrist``: a link fixed to the last moving link at the wrist point; it
   carries the payload as a point mass (zero rotational inertia);
-- ``tool``: a link fixed to the wrist carrying the tool's mass at its middle
-  and a cylinder from the wrist to the TCP (only when a tool is given);
+- ``tool``: a link fixed to the wrist carrying the tool's mass at its
+  ``p_com`` (default its middle) with its ``inertia`` (default none: a point
+  mass) and a cylinder from the wrist to the TCP (only when a tool is given);
 - ``tcp``: a massless link fixed to the wrist at ``p_WristTcp`` (rotated by
   the tool's ``rpy_deg``).
 
@@ -146,6 +147,10 @@ def _spec_json(spec):
     tool = data.get("tool")
     if tool is not None and not any(tool.get("rpy_deg") or ()):
         tool.pop("rpy_deg", None)
+    if tool is not None:
+        for key in ("p_com", "inertia"):   # absent at their defaults, as before they existed
+            if tool.get(key) is None:
+                tool.pop(key, None)
     return json.dumps(data)
 
 
@@ -222,7 +227,9 @@ def make_robot_tree(spec):
             shape = Shape("cylinder", (robot.tool_radius, length),
                           xyz=tuple(0.5 * p), rpy=(0.0, pitch, yaw))
             _add_shapes(tool, "tool", (shape,), _COLORS["tool"])
-        _inertial(tool, robot.tool_mass, 0.5 * p, np.zeros((3, 3)))
+        _inertial(tool, robot.tool_mass,
+                  0.5 * p if robot.tool_p_com is None else robot.tool_p_com,
+                  np.zeros((3, 3)) if robot.tool_inertia is None else robot.tool_inertia)
         _fixed_joint(root, "tool_weld", mount, "tool", (0, 0, 0))
     tcp = ET.SubElement(root, "link", name="tcp")
     _inertial(tcp, 0.0, (0, 0, 0), np.zeros((3, 3)))

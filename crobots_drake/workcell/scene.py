@@ -55,6 +55,14 @@ class Scene:
     meshcat: object = None    # the Meshcat this scene draws into, if any
     # geometry.report.MeshReport of each mesh obstacle (pieces, deficit, pad, excess), file order
     meshes: list = dataclasses.field(default_factory=list)
+    # The load case of this scene: (tool, payload), a name of the cell's tools
+    # or "default" and a name of its payloads or None
+    # (crobots_drake.workcell.loads.scene_for_load builds the others).
+    load: tuple = ("default", None)
+    # The cell's scene with the robot's own tool and no payload (None: this one).
+    base: object = dataclasses.field(default=None, repr=False)
+    # The base scene's cache of load scenes: (tool, payload) -> Scene.
+    loads: dict = dataclasses.field(default_factory=dict, repr=False)
 
     @property
     def robot(self):
@@ -152,6 +160,9 @@ def _allowed_pairs(*, plant, robot_instance, bodies, workcell):
     robot_bodies = {plant.get_body(b).name(): plant.get_body(b)
                     for b in plant.GetBodyIndices(robot_instance)}
     known = {**bodies, **robot_bodies}
+    # A payload is a robot body only in the scenes that carry it
+    # (workcell.loads): its pairs apply there and are skipped elsewhere.
+    payloads = set(config.payloads) - set(robot_bodies)
 
     def valid_names():
         return (f"the robot's bodies are {', '.join(robot_bodies)}; the obstacles are "
@@ -160,9 +171,17 @@ def _allowed_pairs(*, plant, robot_instance, bodies, workcell):
     out = []
     for k, pair in enumerate(config.allowed_collisions):
         for i, name in enumerate(pair):
-            if name not in known:
+            if name not in known and name not in payloads:
                 raise WorkcellError(f"{where('allowed_collisions', k, i)}: unknown body "
-                                    f"{name!r}; {valid_names()}")
+                                    f"{name!r}; {valid_names()}"
+                                    + (f"; the payloads are {', '.join(config.payloads)}"
+                                       if config.payloads else ""))
+        if pair[0] in payloads or pair[1] in payloads:
+            if pair[0] in payloads and pair[1] in payloads:
+                raise WorkcellError(f"{where('allowed_collisions', k)}: {pair[0]!r} and "
+                                    f"{pair[1]!r} are both payloads; the robot carries one "
+                                    "at a time")
+            continue   # a payload this scene does not carry
         if pair[0] not in robot_bodies and pair[1] not in robot_bodies:
             raise WorkcellError(f"{where('allowed_collisions', k)}: {pair[0]!r} and "
                                 f"{pair[1]!r} are both obstacles; obstacles are never "
