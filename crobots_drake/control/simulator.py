@@ -52,6 +52,8 @@ class SimulationResult:
     torque_limits: np.ndarray     # (n,) effort limits (N·m or N), inf = none
     joint_names: list             # n joint names
     wall_time: float              # wall-clock time of AdvanceTo (s)
+    # (2n,) the plant's state [q; v] at the end of the run (the next piece's start).
+    x_final: np.ndarray | None = None
 
 
 def _divergence(plant, root_context, bound):
@@ -180,6 +182,14 @@ def simulate(*, diagram, duration, q0=None, v0=None, simulator_config=None,
         # continuous controller's t = 0 log row).
         diagram.GetSubsystemByName("state_sampler").GetMyMutableContextFromRoot(
             root).SetAbstractState(0, sampler_value(x0))
+    if t_start > 0 and diagram.HasSubsystemNamed("torque_hold"):
+        # A piece starting between two controller instants: the hold holds,
+        # until the next one, what the controller computes from the state now
+        # (not its zero default: the arm would drop for up to a period).
+        hold = diagram.GetSubsystemByName("torque_hold")
+        held = hold.get_input_port().Eval(hold.GetMyContextFromRoot(root))
+        hold.GetMyMutableContextFromRoot(root).get_mutable_discrete_state_vector() \
+            .SetFromVector(held)
     # Divergence is checked between chunks of ``check_interval`` rather than
     # by a Simulator monitor: a Python monitor runs every integrator step
     # (10-50 µs each, as much as the whole C++ controller); NaN or an
@@ -228,7 +238,9 @@ def simulate(*, diagram, duration, q0=None, v0=None, simulator_config=None,
         logger = diagram.GetSubsystemByName("torque_logger")
         last = logger.get_input_port().Eval(
             logger.GetMyContextFromRoot(root)).copy()
-    return _collect(diagram, root, plant, ours, n, wall, last, sat_time)
+    x_final = plant.GetPositionsAndVelocities(plant_context).copy()
+    return dataclasses.replace(_collect(diagram, root, plant, ours, n, wall, last, sat_time),
+                               x_final=x_final)
 
 
 def concatenate(results):
@@ -253,7 +265,8 @@ def concatenate(results):
         joined[name] = (None if any(p is None for p in parts)
                         else np.concatenate([p[m] for p, m in zip(parts, keep)]))
     return dataclasses.replace(
-        first, **joined, saturated_time=np.sum([r.saturated_time for r in results], axis=0),
+        first, **joined, x_final=results[-1].x_final,
+        saturated_time=np.sum([r.saturated_time for r in results], axis=0),
         wall_time=float(sum(r.wall_time for r in results)))
 
 

@@ -602,7 +602,8 @@ def _simulate_pieces(*, session, cycle, config, control, duration):
                           state_bound=control.state_bound, max_wall_time=budget,
                           t_start=t0)
         results.append(result)
-        q0, v0 = result.q[-1], result.v[-1]
+        n = len(result.x_final) // 2
+        q0, v0 = result.x_final[:n], result.x_final[n:]
     return concatenate(results)
 
 
