@@ -237,14 +237,14 @@ def test_simulated_holding_torque_changes_at_the_pickup(loaded):
     tau_before = r.tau_total[before].mean(axis=0)
     tau_after = r.tau_total[after].mean(axis=0)
     # Holding still, the drives carry gravity: −τ_g of the arm without and with the part.
-    np.testing.assert_allclose(tau_before, -g_tool, rtol=2e-4, atol=3e-3)
-    np.testing.assert_allclose(tau_after, -g_part, rtol=2e-4, atol=3e-3)
+    np.testing.assert_allclose(tau_before, -g_tool, rtol=1e-4, atol=2e-3)
+    np.testing.assert_allclose(tau_after, -g_part, rtol=1e-4, atol=2e-3)
     scene = _scene(session, "gripper", "part")
     X_WTcp = scene.plant.GetFrameByName("tcp").CalcPoseInWorld(context)
     tau_ref, _ = _rigid_body_reference(
         _joint_axes(scene, context), mass=1.0, p_WCm=X_WTcp.multiply(np.array([0, 0, 0.02])),
         I_W=np.zeros((3, 3)))
-    np.testing.assert_allclose(tau_after - tau_before, -tau_ref, rtol=2e-3, atol=3e-3)
+    np.testing.assert_allclose(tau_after - tau_before, -tau_ref, rtol=1e-3, atol=3e-3)
     # The change is at the pickup: the first torque after it is already the new one.
     k = int(np.searchsorted(r.ts, t_pick + 1e-9))
     assert abs((r.tau_total[k] - tau_before)[1] + tau_ref[1]) < 0.05 * abs(tau_ref[1])
