@@ -342,3 +342,40 @@ def test_tool_change_on_a_robot_file_is_refused(tmp_path):
     (folder / "program.yaml").write_text(program)
     err = assert_one_line_error(crobots("check", folder))
     assert "instructions[0].tool" in err and "tools.gripper" in err and "robot file" in err
+
+
+def test_part_resting_on_its_table_needs_its_allowed_pair(tmp_path):
+    import json
+    folder = _cell(tmp_path / "cell", extra_payload=False,
+                   edit=lambda t: t.replace("  - [part, pick_table]\n", ""))
+    (folder / "program.yaml").write_text((WORKCELLS / "pick_place_io" / "program.yaml")
+                                         .read_text())
+    proc = crobots("check", folder, "--json")
+    assert proc.returncode == 1, proc.stderr
+    first = json.loads(proc.stdout)["first_collision"]
+    # Picked up, the part touches the pick table (its box ends at the table top).
+    assert first["instruction"] == "7: payload part"
+    assert sorted(first["bodies"]) == ["part", "pick_table"]
+    assert abs(first["distance"]) < 1e-6
+
+
+def test_payload_on_a_robot_file(tmp_path):
+    """A robot file (no spec) carries a payload as a body welded to its TCP
+    frame: its gravity is the closed form at the file's tcp (tool0)."""
+    from crobots_drake.pipeline import open_session
+    folder = tmp_path / "vendor"
+    shutil.copytree(WORKCELLS / "vendor_arm", folder)
+    with open(folder / "workcell.yaml", "a") as f:
+        f.write("payloads:\n  box: {mass: 4.0, p_com: [0.01, 0.0, 0.05], "
+                "box: {size: [0.1, 0.1, 0.1]}, X_TcpP: {translation: [0, 0, 0.05]}}\n")
+    session = open_session(workcell=folder)
+    scene = _scene(session, "default", "box")
+    q = session.scene.q_home
+    g0, _, _ = _gravity_and_mass(session.scene, q)
+    g1, _, context = _gravity_and_mass(scene, q)
+    X_WT = scene.plant.GetFrameByName(scene.robot_model.tcp_frame).CalcPoseInWorld(context)
+    tau, _ = _rigid_body_reference(_joint_axes(scene, context), mass=4.0,
+                                   p_WCm=X_WT.multiply(np.array([0.01, 0.0, 0.05])),
+                                   I_W=np.zeros((3, 3)))
+    np.testing.assert_allclose(g1 - g0, tau, atol=1e-9)
+    assert scene.plant.GetCollisionGeometriesForBody(scene.plant.GetBodyByName("box"))
