@@ -283,6 +283,7 @@ def bar_cell(tmp_path_factory):
                  edit=lambda t: t.replace("obstacles:\n", "obstacles:\n" + BAR, 1))
 
 
+@pytest.mark.slow
 def test_payload_box_hits_what_the_tool_clears(bar_cell):
     import json
     program = bar_cell / "program.yaml"
@@ -312,8 +313,8 @@ def test_payload_box_hits_what_the_tool_clears(bar_cell):
 @pytest.mark.parametrize("edit, expect", [
     (lambda t: t.replace("    mass: 1.0 ", "    mass: .nan "), "payloads.part.mass"),
     (lambda t: t.replace("    mass: 1.0 ", "    mass: -1.0 "), "payloads.part.mass"),
-    (lambda t: t.replace("[0.00033, 0.00033, 0.00042, 0, 0, 0]", "[0.0001, 0.0001, 0.001, 0, 0, 0]"),
-     "payloads.part.inertia"),
+    (lambda t: t.replace("[0.00033, 0.00033, 0.00042, 0, 0, 0]",
+                         "[0.0001, 0.0001, 0.001, 0, 0, 0]"), "payloads.part.inertia"),
     (lambda t: t.replace("[0.0008, 0.0008, 0.0004, 0, 0, 0]", "[0.0008, 0.0008]"),
      "tools.gripper.inertia"),
     (lambda t: t.replace("p_WristTcp: [0, 0, 0.10]", "p_WristTcp: [0, 0, 3.0]"),
@@ -322,7 +323,7 @@ def test_payload_box_hits_what_the_tool_clears(bar_cell):
 def test_bad_equipment_is_exit_2_naming_file_line_key(tmp_path, edit, expect):
     folder = _cell(tmp_path / "cell", extra_payload=False, edit=edit)
     err = assert_one_line_error(crobots("check", folder))
-    assert f"workcell.yaml:" in err and expect in err, err
+    assert "workcell.yaml:" in err and expect in err, err
 
 
 def test_unknown_tool_is_exit_2_naming_the_program_line(tmp_path):

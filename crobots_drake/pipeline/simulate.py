@@ -21,7 +21,7 @@ input. After the run, the motion the arm *actually* makes is judged:
 
 A tool or payload instruction changes the arm's load: the run is simulated
 stretch by stretch of constant load, each by its load scene's robot
-(:func:`_simulate_pieces`).
+(:func:`crobots_drake.pipeline.load_pieces.simulate_pieces`).
 
 Outputs (``out`` folder): ``simulation.csv`` (time history: q, q_d, e and τ
 split into feedforward, PID, relay and friction), ``tracking_error.png`` and
@@ -43,6 +43,7 @@ import numpy as np
 
 from crobots_drake.errors import ConfigError, SimulationFailedError
 from crobots_drake.pipeline.check import check_simulated
+from crobots_drake.pipeline.load_pieces import load_pieces, simulate_pieces
 from crobots_drake.pipeline.outputs import (
     OUT_FILES, commit, history_csv, render_plots, validate_outputs)
 from crobots_drake.report import CheckReport
@@ -480,8 +481,9 @@ def _simulate_program(*, session, cycle, config, out, html, planned, max_trackin
     common = dict(max_tracking_error=bounds, cycle_time=cycle.duration, warnings=notes,
                   stability=_stability_dict(control, names))
     try:
-        result = _simulate_pieces(session=session, cycle=cycle, config=config,
-                                  control=control, duration=duration)
+        result = simulate_pieces(session=session, cycle=cycle, config=config,
+                                 control=control, duration=duration,
+                                 trajectory=reference(cycle))
     except SimulationFailedError as e:
         report = SimulationReport(
             ok=False, check=None, metrics={}, per_instruction=[], tracking_ok=False,
@@ -539,74 +541,6 @@ def _simulate_program(*, session, cycle, config, out, html, planned, max_trackin
     return report
 
 
-def load_pieces(cycle, duration):
-    """``[(t0, t1, tool, payload)]``: the stretches of ``[0, duration]`` s over
-    which the robot's load (tool and payload) is constant, in time order.
-
-    Instructions that take no time (a tool or payload instruction itself)
-    carry no stretch: the load they make active is that of the instructions
-    after them. The last stretch runs to ``duration`` (the settling).
-    """
-    pieces = []
-    for seg in cycle.segments:
-        load = (seg.instruction.tool, seg.instruction.payload)
-        if seg.t_end <= seg.t_start:
-            continue
-        if pieces and pieces[-1][2] == load:
-            pieces[-1][1] = seg.t_end
-        else:
-            pieces.append([seg.t_start, seg.t_end, load])
-    if not pieces:
-        last = cycle.segments[-1].instruction if cycle.segments else None
-        load = ("default", None) if last is None else (last.tool, last.payload)
-        return [(0.0, duration, *load)]
-    pieces[0][0] = 0.0
-    pieces[-1][1] = duration
-    return [(t0, t1, *load) for t0, t1, load in pieces]
-
-
-def _simulate_pieces(*, session, cycle, config, control, duration):
-    """The controlled arm along the cycle, one piece per load stretch.
-
-    A tool or payload instruction changes the load the arm carries: each
-    stretch of constant load (:func:`load_pieces`) is simulated by the
-    diagram of its load scene's robot (plant and controller model both carry
-    the tool and payload: the controller knows the load, as a controller's
-    loaddata/$LOAD/set_payload tells it), from the state (q, v) the stretch
-    before ended in. Piecewise rather than by changing the payload body's
-    parameters in one diagram's context: a tool change moves the TCP and the
-    tool's body as well, and the three controller implementations hold
-    their model's context differently; rebuilding per stretch treats them
-    alike. The controller's own state (∫e, the holds) restarts at each
-    change, where the reference is at rest (load changes are instructions
-    that do not move). One stretch (a program without load changes) is
-    exactly one run as before.
-    """
-    from crobots_drake.control import MakeControlledArm, simulate
-    from crobots_drake.control.simulator import concatenate
-    from crobots_drake.workcell.loads import scene_for_load
-    scene = session.scene
-    pieces = load_pieces(cycle, duration)
-    results = []
-    q0, v0 = cycle.q_start, None
-    wall_start = time.perf_counter()
-    for t0, t1, tool, payload in pieces:
-        model = scene_for_load(scene, tool=tool, payload=payload).robot_model
-        diagram = MakeControlledArm(robot=model, config=config,
-                                    trajectory=reference(cycle), X_WB=scene.X_WB,
-                                    with_scene_graph=False)
-        budget = control.max_wall_time
-        if budget is not None:
-            budget = max(budget - (time.perf_counter() - wall_start), 1e-3)
-        result = simulate(diagram=diagram, duration=t1 - t0, q0=q0, v0=v0,
-                          state_bound=control.state_bound, max_wall_time=budget,
-                          t_start=t0)
-        results.append(result)
-        n = len(result.x_final) // 2
-        q0, v0 = result.x_final[:n], result.x_final[n:]
-    return concatenate(results)
-
-
 def _replay_html(*, session, cycle, report, planned=None):
     """The replay page (planned and simulated motion) as bytes."""
     from crobots_drake.pipeline.check import check_planned
@@ -622,4 +556,4 @@ def _replay_html(*, session, cycle, report, planned=None):
 
 
 __all__ = ["SETTLE_TIME", "SimulationReport", "controller_config", "judge_limits",
-           "reference", "resolve_controller", "simulate_program"]
+           "load_pieces", "reference", "resolve_controller", "simulate_program"]
