@@ -380,3 +380,20 @@ def test_payload_on_a_robot_file(tmp_path):
                                    I_W=np.zeros((3, 3)))
     np.testing.assert_allclose(g1 - g0, tau, atol=1e-9)
     assert scene.plant.GetCollisionGeometriesForBody(scene.plant.GetBodyByName("box"))
+
+
+def test_payload_is_filtered_against_its_tool_and_checked_against_the_rest(loaded):
+    session, _, _ = loaded
+    scene = _scene(session, "gripper", "part")
+    plant, inspector = scene.plant, scene.scene_graph.model_inspector()
+    (part,) = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("part"))
+    assert inspector.GetShape(part).size() == pytest.approx([0.05, 0.05, 0.04])
+
+    def filtered(name):
+        return inspector.CollisionFiltered(
+            part, plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))[0])
+    # Gripped: never against the tool (nor the flange link it is welded to);
+    # the allowed pairs of the cell; everything else is checked.
+    assert filtered("tool") and filtered("link6")
+    assert filtered("pick_table") and filtered("place_table")
+    assert not any(filtered(n) for n in ("link5", "link4", "link1", "base_link", "floor"))
