@@ -397,3 +397,24 @@ def test_payload_is_filtered_against_its_tool_and_checked_against_the_rest(loade
     assert filtered("tool") and filtered("link6")
     assert filtered("pick_table") and filtered("place_table")
     assert not any(filtered(n) for n in ("link5", "link4", "link1", "base_link", "floor"))
+
+
+def test_simulated_check_uses_the_payload_too(bar_cell):
+    """check_simulated checks each window with its load's checker: the planned
+    motion, logged as if simulated, hits the bar with the part."""
+    from crobots_drake.pipeline import open_session
+    from crobots_drake.pipeline.check import check_simulated
+    from crobots_drake.pipeline.plan import plan
+    program = bar_cell / "carry_sim.yaml"
+    program.write_text(CARRY.replace("  - DROP\n", ""))
+    session = open_session(workcell=bar_cell, program=program)
+    planned = plan(session)
+    assert planned.ok, planned.failure
+    cycle = planned.cycle
+    ts = np.linspace(0.0, cycle.duration + 0.1, 1201)
+    report = check_simulated(session, cycle, ts=ts, qs=cycle.sample(ts)[0])
+    assert not report.ok
+    first = report.collisions[0]
+    assert first.instruction == "4: movel above_place" and sorted(first.bodies) == ["bar", "part"]
+    assert [(r.tool, r.payload) for r in report.instructions][3:] == [
+        ("gripper", "part")] * 3   # payload, movel and the settling window
