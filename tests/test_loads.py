@@ -283,7 +283,6 @@ def bar_cell(tmp_path_factory):
                  edit=lambda t: t.replace("obstacles:\n", "obstacles:\n" + BAR, 1))
 
 
-@pytest.mark.slow
 def test_payload_box_hits_what_the_tool_clears(bar_cell):
     import json
     program = bar_cell / "program.yaml"
@@ -296,6 +295,9 @@ def test_payload_box_hits_what_the_tool_clears(bar_cell):
     assert sorted(first["bodies"]) == ["bar", "part"]
     line = data["instructions"][4]
     assert line["tool"] == "gripper" and line["payload"] == "part"
+    # By hand: the box's bottom is 40 mm below the TCP line (z = 0.26 m), the
+    # bar's top at 0.28 m: 20 mm deep (the search's accuracy: 10 % of it).
+    assert line["min_clearance"] == pytest.approx(-0.020, abs=2e-3)
     # Dropped first (payload: none), the same line clears the bar: the tool
     # cylinder ends 20 mm above its top.
     program.write_text(CARRY.replace("DROP", "payload: none"))
