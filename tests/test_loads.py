@@ -420,3 +420,11 @@ def test_simulated_check_uses_the_payload_too(bar_cell):
     assert first.instruction == "4: movel above_place" and sorted(first.bodies) == ["bar", "part"]
     assert [(r.tool, r.payload) for r in report.instructions][3:] == [
         ("gripper", "part")] * 3   # payload, movel and the settling window
+
+
+def test_a_tool_that_does_not_fit_is_refused_even_unused(tmp_path):
+    program = PROGRAM.replace("  - tool: gripper\n", "").replace("payload: part", "wait: 0")
+    folder = _cell(tmp_path / "cell", program=program, extra_payload=False,
+                   edit=lambda t: t.replace("p_com: [0, 0, 0.045]", "p_com: [0, 0, 2.5]"))
+    err = assert_one_line_error(crobots("check", folder))
+    assert "workcell.yaml:" in err and "tools.gripper.p_com" in err, err

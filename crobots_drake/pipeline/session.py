@@ -134,6 +134,8 @@ def open_session(*, workcell, program=None, load_program=True, require_program=T
     from crobots_drake.workcell.scene import MakeScene, load_robot_model
     cell = workcell if hasattr(workcell, "config") else load_workcell(workcell)
     robot_model = load_robot_model(cell)
+    from crobots_drake.workcell.loads import check_tools
+    check_tools(cell, robot_model)
     path = Path(program) if program is not None else default_program_path(cell)
     if path.is_dir():
         path = path / "program.yaml"

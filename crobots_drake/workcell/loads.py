@@ -99,6 +99,22 @@ def load_model(scene, *, tool, payload, where=""):
     return model
 
 
+def check_tools(cell, robot_model):
+    """Every tool of ``cell`` fits the robot (its spec resolves with it): bad
+    input naming the tool's key, before any scene is built. A robot file's
+    tools are refused where a program makes one active (:func:`load_model`)."""
+    from crobots_drake.robot.spec import resolve
+    if robot_model.spec is None:
+        return
+    for name, tool in cell.config.tools.items():
+        try:
+            resolve(dataclasses.replace(robot_model.spec, tool=tool))
+        except CrobotsError as e:
+            key = getattr(e, "key", ())
+            key = key[1:] if key[:1] == ("tool",) else ()
+            raise WorkcellError(f"{cell.where('tools', name, *key)}: {e}") from None
+
+
 def scene_for_load(scene, *, tool, payload, where=""):
     """The scene of ``scene``'s cell with ``tool`` (a name of the cell's tools
     or DEFAULT_TOOL) and ``payload`` (a name of its payloads, or None) active.
@@ -135,4 +151,4 @@ def instruction_scene(scene, instruction):
                           where=instruction.where)
 
 
-__all__ = ["base_scene", "instruction_scene", "load_model", "payload_body", "scene_for_load"]
+__all__ = ["base_scene", "check_tools", "instruction_scene", "load_model", "payload_body", "scene_for_load"]
