@@ -7,9 +7,6 @@ state the one before ended in, and joins the logs into one
 :class:`~crobots_drake.control.simulator.SimulationResult`.
 """
 
-import time
-
-
 def load_pieces(cycle, duration):
     """``[(t0, t1, tool, payload)]``: the stretches of ``[0, duration]`` s over
     which the robot's load (tool and payload) is constant, in time order.
@@ -61,15 +58,14 @@ def simulate_pieces(*, session, cycle, config, control, duration, trajectory):
     pieces = load_pieces(cycle, duration)
     results = []
     q0, v0 = cycle.q_start, None
-    wall_start = time.perf_counter()
     for t0, t1, tool, payload in pieces:
         model = scene_for_load(scene, tool=tool, payload=payload).robot_model
         diagram = MakeControlledArm(robot=model, config=config,
                                     trajectory=trajectory, X_WB=scene.X_WB,
                                     with_scene_graph=False)
-        budget = control.max_wall_time
-        if budget is not None:
-            budget = max(budget - (time.perf_counter() - wall_start), 1e-3)
+        budget = control.max_wall_time   # of the runs themselves, shared by the pieces
+        if budget is not None and results:
+            budget = max(budget - sum(r.wall_time for r in results), 1e-3)
         result = simulate(diagram=diagram, duration=t1 - t0, q0=q0, v0=v0,
                           state_bound=control.state_bound, max_wall_time=budget,
                           t_start=t0)
