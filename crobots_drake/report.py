@@ -80,6 +80,8 @@ class InstructionReport:
     peak_tcp_speed: float | None = None    # m/s, a movel's peak TCP linear speed
     tcp_speed_limit: float | None = None   # m/s, its tcp_speed_mm_s (None: joint limits only)
     error: str | None = None               # unreachable, singular, limit
+    tool: str = "default"                  # the active tool ("default": the robot's own)
+    payload: str | None = None             # the carried payload, None for none
 
     @property
     def duration(self):
@@ -202,6 +204,7 @@ class CheckReport:
                  "peak_velocity": i.peak_velocity,
                  "peak_acceleration": i.peak_acceleration,
                  "peak_torque": i.peak_torque,
+                 "tool": i.tool, "payload": i.payload,
                  "error": i.error}
                 for i in self.instructions],
             "outputs": [e.to_dict() for e in self.outputs],

@@ -40,6 +40,23 @@ class Session:
     checker: object
     program_path: Path
     program_file: object = None
+    # The checkers of the program's load scenes (workcell.loads), built on
+    # first use by :meth:`checker_for` with this checker's tolerance.
+    load_checkers: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    def checker_for(self, tool="default", payload=None, *, where=""):
+        """The certified checker of the load scene of ``tool`` and ``payload``
+        (:func:`crobots_drake.workcell.loads.scene_for_load`); the session's
+        own for the robot's own tool and no payload."""
+        from crobots_drake.workcell.loads import scene_for_load
+        scene = scene_for_load(self.scene, tool=tool, payload=payload, where=where)
+        if scene is self.scene:
+            return self.checker
+        key = scene.load
+        if key not in self.load_checkers:
+            self.load_checkers[key] = make_checker(
+                scene=scene, clearance_tolerance=self.checker.clearance_tolerance)
+        return self.load_checkers[key]
 
     @property
     def name(self):
@@ -133,6 +150,8 @@ def open_session(*, workcell, program=None, load_program=True, require_program=T
     from crobots_drake.workcell.scene import MakeScene, load_robot_model
     cell = workcell if hasattr(workcell, "config") else load_workcell(workcell)
     robot_model = load_robot_model(cell)
+    from crobots_drake.workcell.loads import check_tools
+    check_tools(cell, robot_model)
     path = Path(program) if program is not None else default_program_path(cell)
     if path.is_dir():
         path = path / "program.yaml"

@@ -19,6 +19,10 @@ input. After the run, the motion the arm *actually* makes is judged:
 - the certified collision check, the same as the plan's: overshoot that hits
   a fixture is exactly what this is for.
 
+A tool or payload instruction changes the arm's load: the run is simulated
+stretch by stretch of constant load, each by its load scene's robot
+(:func:`crobots_drake.pipeline.load_pieces.simulate_pieces`).
+
 Outputs (``out`` folder): ``simulation.csv`` (time history: q, q_d, e and τ
 split into feedforward, PID, relay and friction), ``tracking_error.png`` and
 ``torque.png`` (per joint), and ``simulation.json`` (metrics, limits and the
@@ -39,6 +43,7 @@ import numpy as np
 
 from crobots_drake.errors import ConfigError, SimulationFailedError
 from crobots_drake.pipeline.check import check_simulated
+from crobots_drake.pipeline.load_pieces import load_pieces, simulate_pieces
 from crobots_drake.pipeline.outputs import (
     OUT_FILES, commit, history_csv, render_plots, validate_outputs)
 from crobots_drake.report import CheckReport
@@ -461,7 +466,6 @@ def simulate_program(*, session, cycle, config=None, out=None, html=None, planne
 
 def _simulate_program(*, session, cycle, config, out, html, planned, max_tracking_error,
                       settle, overridden):
-    from crobots_drake.control import MakeControlledArm, simulate
     scene = session.scene
     robot = scene.robot
     names = list(robot.joint_names)
@@ -472,17 +476,14 @@ def _simulate_program(*, session, cycle, config, out, html, planned, max_trackin
     _check_friction(session=session, config=config, control=control, cycle=cycle,
                     overridden=overridden)
     bounds = {n: float(v) for n, v in zip(names, tolerance)}
-    diagram = MakeControlledArm(robot=scene.robot_model, config=config,
-                                trajectory=reference(cycle), X_WB=scene.X_WB,
-                                with_scene_graph=False)
     duration = cycle.duration + settle
     start = time.perf_counter()
     common = dict(max_tracking_error=bounds, cycle_time=cycle.duration, warnings=notes,
                   stability=_stability_dict(control, names))
     try:
-        result = simulate(diagram=diagram, duration=duration, q0=cycle.q_start,
-                          state_bound=control.state_bound,
-                          max_wall_time=control.max_wall_time)
+        result = simulate_pieces(session=session, cycle=cycle, config=config,
+                                 control=control, duration=duration,
+                                 trajectory=reference(cycle))
     except SimulationFailedError as e:
         report = SimulationReport(
             ok=False, check=None, metrics={}, per_instruction=[], tracking_ok=False,
@@ -555,4 +556,4 @@ def _replay_html(*, session, cycle, report, planned=None):
 
 
 __all__ = ["SETTLE_TIME", "SimulationReport", "controller_config", "judge_limits",
-           "reference", "resolve_controller", "simulate_program"]
+           "load_pieces", "reference", "resolve_controller", "simulate_program"]
