@@ -105,7 +105,9 @@ class InstructionConfig:
     tool: str | None = None     # make one of the cell's tools active ("default": the robot's)
     payload: str | None = None  # pick up one of the cell's payloads ("none": drop it)
     speed: float = 1.0          # speed override: fraction [0.001, 1] of the joint limits
-    # A movel's TCP speed (mm/s), as a controller's speeddata; the joint
+    # A move's TCP speed limit (mm/s), as a controller's speeddata: a movel
+    # cruises at it where the joints allow; on a joint move it bounds the
+    # TCP's speed along the joint path (RAPID MoveJ's v_tcp). The joint
     # limits (scaled by speed) still hold. None: only the joint limits.
     tcp_speed_mm_s: float | None = None
 
@@ -144,7 +146,7 @@ class Instruction:
     # (3, 3) the TCP's orientation in the world at the target, for a robot that
     # sets it (kinematics.has_orientation); None when not a move and for positioners.
     R_WTcp: np.ndarray | None = None
-    tcp_speed: float | None = None   # a movel's TCP speed limit (m/s); None: joint limits only
+    tcp_speed: float | None = None   # a move's TCP speed limit (m/s); None: joint limits only
     # The signal of a set_output / wait_input: (name, value); and a
     # wait_input's timeout (s) is its wait.
     signal: tuple | None = None
@@ -296,11 +298,10 @@ def _validate_instruction(ins, w, key, k):
             f"{w(*key, 'speed')}: speed {ins.speed:g} must be a fraction in "
             f"[{MIN_SPEED:g}, 1] of the joint limits")
     if ins.tcp_speed_mm_s is not None:
-        if kind != "movel":
+        if kind not in MOVE_KINDS:
             raise ProgramError(
-                f"{w(*key, 'tcp_speed_mm_s')}: tcp_speed_mm_s is a straight line's TCP "
-                f"speed: it belongs to a movel, not a {kind} (a joint move's speed is "
-                "speed: a fraction of the joint limits)")
+                f"{w(*key, 'tcp_speed_mm_s')}: tcp_speed_mm_s is a move's TCP speed "
+                f"limit: it belongs to a move ({', '.join(MOVE_KINDS)}), not a {kind}")
         v = _finite_positive(ins.tcp_speed_mm_s, w(*key, "tcp_speed_mm_s"), "TCP speed (mm/s)")
         if v > MAX_TCP_SPEED_MM_S:
             raise ProgramError(f"{w(*key, 'tcp_speed_mm_s')}: TCP speed {v:g} mm/s is beyond "

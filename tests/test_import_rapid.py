@@ -114,17 +114,19 @@ def test_robtargets_map_through_X_WB(tmp_path):
         "base_deg": 0.0, "shoulder_deg": 0.0, "elbow_deg": 60.0, "wrist_roll_deg": 0.0,
         "wrist_bend_deg": 30.0, "flange_roll_deg": 0.0}}
     kinds = [next(iter(ins)) for ins in program["instructions"]]
-    assert kinds == ["movej", "movej", "movel", "wait", "movel", "wait", "movel", "movej"]
+    assert kinds == ["moveabsj", "movej", "movel", "wait", "movel", "wait", "movel",
+                     "moveabsj"]
     assert [ins["wait"] for ins in program["instructions"] if "wait" in ins] == [0.5, 0.25]
     assert all(ins.get("speed", 1.0) == 1.0 for ins in program["instructions"])
     assert program["instructions"][6]["movel"] == "pRetract"   # RAPID names ignore case
     assert any("zone zApproach treated as a stop" in n and "line 19" in n for n in notes)
     assert any("zone z10 treated as a stop" in n and "line 25" in n for n in notes)
-    assert any("MoveJ/MoveAbsJ speeds" in n and "lines 18, 19, 26" in n for n in notes)
+    assert any("MoveJ/MoveAbsJ v_tcp" in n and "lines 18, 19, 26" in n for n in notes)
     assert "v_tcp 20 mm/s" in program_text and "vWeld" in program_text
-    # MoveL v_tcp is the movel's TCP speed (v100, vWeld = 20, v200 mm/s: ABB's table).
-    assert [ins.get("tcp_speed_mm_s") for ins in program["instructions"] if "movel" in ins] \
-        == [100.0, 20.0, 200.0]
+    # v_tcp is each move's TCP speed (v1000, v500, v100, vWeld = 20, v200 mm/s: ABB's
+    # table; on MoveJ/MoveAbsJ a limit along the joint path).
+    assert [ins.get("tcp_speed_mm_s") for ins in program["instructions"] if "wait" not in ins] \
+        == [1000.0, 500.0, 100.0, 20.0, 200.0, 1000.0]
     # tTorch's tframe is the cell's own torch (0.30 m along z): no tool change.
     assert not any("tool" in ins for ins in program["instructions"])
 
@@ -141,7 +143,7 @@ def test_hand_module_checks_and_resolves_to_the_robtargets(tmp_path, weld_scene)
     from crobots_drake.program import tcp_rotation_W
     proc, src, out = _import(tmp_path, HAND_MODULE, WORKCELLS / "irb2400_weld")
     assert proc.returncode == 0, proc.stderr
-    assert "treated as a stop" in proc.stderr and "MoveJ/MoveAbsJ speeds" in proc.stderr
+    assert "treated as a stop" in proc.stderr and "MoveJ/MoveAbsJ v_tcp" in proc.stderr
     check = crobots("check", WORKCELLS / "irb2400_weld", out)
     assert check.returncode == 0, check.stdout + check.stderr
     program = _resolved(weld_scene, out)
@@ -181,8 +183,9 @@ def test_moveabsj_through_the_kuka_convention(tmp_path):
 
 def test_round_trip_of_crobots_rapid_export(tmp_path, weld_scene):
     """Export the weld cell (a wait added) to RAPID and import it back: the same
-    instructions in order (every move a MoveAbsJ, so movej; the exporter's via points
-    jt_V* in between), the same targets to 1e-6 rad, the same waits."""
+    instructions in order (home and movej are MoveAbsJ/MoveJ: moveabsj/movej;
+    movel is MoveL), the same targets to 1e-6 rad, the same waits, and each
+    movel's verified TCP speed back as its tcp_speed_mm_s."""
     program = (WORKCELLS / "irb2400_weld" / "program.yaml").read_text()
     with_wait = program.replace("  - movel: retract\n", "  - wait: 0.75\n  - movel: retract\n")
     assert with_wait != program
@@ -195,15 +198,15 @@ def test_round_trip_of_crobots_rapid_export(tmp_path, weld_scene):
     proc = crobots("import", mod, "--cell", WORKCELLS / "irb2400_weld", "-o", imported)
     assert proc.returncode == 0, proc.stderr
     before = _resolved(weld_scene, original).instructions
-    after = [ins for ins in _resolved(weld_scene, imported).instructions
-             if not (ins.target or "").startswith("jt_V")]
-    assert [ins.kind for ins in after] == ["wait" if ins.kind == "wait" else "movej"
+    after = _resolved(weld_scene, imported).instructions
+    assert [ins.kind for ins in after] == [{"home": "moveabsj"}.get(ins.kind, ins.kind)
                                            for ins in before]
     for a, b in zip(after, before):
         if b.kind == "wait":
             assert a.wait == b.wait
         else:
             np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+            assert a.tcp_speed is not None and a.tcp_speed > 0
     check = crobots("check", WORKCELLS / "irb2400_weld", imported)
     assert check.returncode == 0, check.stdout + check.stderr
 
@@ -379,7 +382,8 @@ def test_io_module_imports_and_checks(tmp_path, io_cell):
     assert proc.returncode == 0, proc.stderr
     ins = yaml.safe_load(out.read_text())["instructions"]
     assert ins == [
-        {"movej": "jHome", "speed": 1.0}, {"movej": "pApproach", "speed": 1.0},
+        {"moveabsj": "jHome", "speed": 1.0, "tcp_speed_mm_s": 1000.0},
+        {"movej": "pApproach", "speed": 1.0, "tcp_speed_mm_s": 500.0},
         {"movel": "pSeamStart", "speed": 1.0, "tcp_speed_mm_s": 100.0},
         {"set_output": {"name": "gas", "value": True}},
         {"set_output": {"name": "arc_on", "value": True}},
@@ -388,7 +392,7 @@ def test_io_module_imports_and_checks(tmp_path, io_cell):
         {"set_output": {"name": "arc_on", "value": False}},
         {"set_output": {"name": "gas", "value": False}},
         {"movel": "pRetract", "speed": 1.0, "tcp_speed_mm_s": 200.0},
-        {"movej": "jHome", "speed": 1.0}]
+        {"moveabsj": "jHome", "speed": 1.0, "tcp_speed_mm_s": 1000.0}]
     check = crobots("check", io_cell, out, "--json")
     assert check.returncode == 0, check.stdout + check.stderr
     report = json.loads(check.stdout)
@@ -423,12 +427,12 @@ def test_tool_and_load_changes(tmp_path, io_cell):
     tTorch returns to the robot's own torch (default); MoveAbsJ's tool0 keeps it."""
     text, notes = import_program(path=_write(tmp_path, TOOL_MODULE), workcell=io_cell)
     ins = yaml.safe_load(text)["instructions"]
-    assert ins == [{"tool": "scanner"}, {"movej": "p1", "speed": 1.0},
+    assert ins == [{"tool": "scanner"}, {"movej": "p1", "speed": 1.0, "tcp_speed_mm_s": 500.0},
                    {"payload": "coupon"},
                    {"movel": "p1", "speed": 1.0, "tcp_speed_mm_s": 100.0},
                    {"payload": "none"}, {"tool": "default"},
                    {"movel": "p1", "speed": 1.0, "tcp_speed_mm_s": 100.0},
-                   {"movej": "j0", "speed": 1.0}]
+                   {"moveabsj": "j0", "speed": 1.0, "tcp_speed_mm_s": 100.0}]
     assert any("MoveAbsJ with tool0 kept the active tool" in n and "14" in n for n in notes)
     assert not any("mass" in n for n in notes)   # tScanner 1 kg, tTorch 2 kg: the cell's
     heavy = TOOL_MODULE.replace("[1,[0,0,100]", "[1.5,[0,0,100]")

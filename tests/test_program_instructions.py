@@ -123,8 +123,9 @@ def test_io_instructions_refer_to_the_cell(io_scene, tmp_path, edit, needle, mes
 
 
 @pytest.mark.parametrize("instruction, message", [
-    ("{movej: a, tcp_speed_mm_s: 100}",
-     r"tcp_speed_mm_s is a straight line's TCP speed: it belongs to a movel, not a movej"),
+    ("{wait: 1, tcp_speed_mm_s: 100}",
+     r"tcp_speed_mm_s is a move's TCP speed limit: it belongs to a move \(home, movej, "
+     r"moveabsj, movel\), not a wait"),
     # NaN is refused by the YAML reader before the program sees it
     ("{movel: a, tcp_speed_mm_s: .nan}", r"tcp_speed_mm_s: '\.nan' is not a finite number"),
     ("{movel: a, tcp_speed_mm_s: -5}", r"TCP speed \(mm/s\) -5(\.0)? must be a positive"),

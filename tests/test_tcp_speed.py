@@ -221,7 +221,7 @@ def test_tcp_speed_is_r_omega_and_zero_for_a_joint_that_does_not_move_the_tcp():
 
 # ------------------------------------------------------------------ bad input
 BAD = [
-    ("movej", "- movej: a\n    tcp_speed_mm_s: 100", "a movej"),
+    ("wait", "- wait: 1\n    tcp_speed_mm_s: 100", "not a wait"),
     ("nan", "- movel: b\n    tcp_speed_mm_s: .nan", "finite"),
     ("negative", "- movel: b\n    tcp_speed_mm_s: -5", "positive"),
     ("zero", "- movel: b\n    tcp_speed_mm_s: 0", "positive"),
@@ -241,3 +241,29 @@ def test_bad_tcp_speeds_are_exit_2_naming_file_line_and_key(tmp_path, name, inst
     err = assert_one_line_error(crobots("check", cell, path))
     assert f"{path}:{line}: instructions[1].tcp_speed_mm_s" in err, err
     assert why in err, err
+
+
+def test_a_joint_moves_tcp_speed_limit_bounds_the_tcp_along_its_joint_path(case):
+    """RAPID MoveJ's v_tcp: a movej with tcp_speed_mm_s keeps the TCP (Drake's
+    frame, finite differences in time) under the limit on its joint path,
+    which is the same path as without the limit."""
+    from crobots_drake.program import load_program_text
+    scene = case["scene"]
+    points, _ = CELLS[case["name"]]
+    free_text = f"points:\n{points}instructions:\n  - movej: a\n  - movej: b\n"
+    limited_text = free_text + "    tcp_speed_mm_s: 50\n"
+    cycles = []
+    for text in (free_text, limited_text):
+        program = resolve_program(program=load_program_text(
+            text, path=scene.workcell.folder / "j.yaml"), scene=scene)
+        cycles.append(plan_cycle(scene=scene, program=program))
+    free, limited = (c.segments[1] for c in cycles)
+    _, speed, _ = _drake_speed(scene, lambda t: cycles[1].sample(t)[0], limited.t_start,
+                               limited.t_end)
+    assert speed.max() <= 0.050 * (1 + 1e-3)
+    assert limited.duration > free.duration
+    # the same joint-space line: the limited move's waypoints are the free one's
+    np.testing.assert_allclose(limited.waypoints, free.waypoints, atol=1e-12)
+    lims = cycle_limits(scene=scene, cycle=cycles[1])
+    assert lims[1]["tcp_limit"] == pytest.approx(0.050)
+    assert lims[1]["tcp_speed"] == pytest.approx(speed.max(), rel=2e-3)

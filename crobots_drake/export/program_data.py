@@ -6,7 +6,7 @@ and payload changes included) with the label and the verified duration the
 check report gives it, its signal (number and controller name from the
 cell's ``outputs``/``inputs``) and the active tool and payload. The speeds
 come from the timed trajectory: each move's peak joint speeds, joint
-accelerations, TCP speed and TCP acceleration; a ``movel`` with
+accelerations, TCP speed and TCP acceleration; a move with
 ``tcp_speed_mm_s`` carries that speed instead. A ``movel`` carries via
 points: the joint configurations of its verified straight line, every
 :data:`VIA_STEP` m (at least one for any line that moves), which a
@@ -161,8 +161,9 @@ def sample_cycle_at(*, scene, cycle, dt):
     ts = np.arange(0.0, cycle.duration, dt)
     if len(ts) == 0 or ts[-1] < cycle.duration - 1e-12:
         ts = np.append(ts, cycle.duration)
+    from crobots_drake.workcell.loads import cycle_p_WTcp
     qs, qds, _ = cycle.sample(ts)
-    return SampledTrajectory(t=ts, q=qs, qd=qds, p_WTcp=scene.p_WTcp(qs))
+    return SampledTrajectory(t=ts, q=qs, qd=qds, p_WTcp=cycle_p_WTcp(scene, cycle, ts, qs))
 
 
 def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
@@ -216,7 +217,7 @@ def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
         v, a, v_tcp, a_tcp = _move_peaks(active, seg, dof)
         joint_speeds.append(v)
         joint_accels.append(a)
-        given = ins.tcp_speed if ins.kind == "movel" else None
+        given = ins.tcp_speed
         tcp_speeds.append(v_tcp if given is None else float(given))
         tcp_accels.append(a_tcp)
         cartesian.append(ins.kind in ("movej", "movel") and ins.branch is not None)

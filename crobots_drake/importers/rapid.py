@@ -29,10 +29,10 @@ written as ``joints:`` with the robot's joint names (deg or mm).
 :mod:`~crobots_drake.importers.rapid_program` maps signals, tools and loads
 onto the cell's ``outputs``/``inputs``, ``tools`` and ``payloads``.
 
-Limits of this slice (each reported, never hidden): a MoveL's v_tcp is its
-``tcp_speed_mm_s``; a MoveJ/MoveAbsJ's speeddata is not a joint speed, so
-those moves run at ``speed: 1.0`` (the joint limits; the RAPID speed in a
-comment and a note on stderr); zones other than ``fine``/``z0`` are treated
+Limits of this slice (each reported, never hidden): a move's v_tcp is its
+``tcp_speed_mm_s``; on a MoveJ/MoveAbsJ that is, as on the controller, a
+limit of the TCP's speed along the joint path, and the joints run at
+``speed: 1.0`` (RAPID has no joint speed fraction; a note on stderr); zones other than ``fine``/``z0`` are treated
 as stops (stderr); confdata is recorded in a comment, the IK branch is
 crobots' nearest one; ``WaitDI`` without ``\\MaxTime`` is refused (the
 verified cycle needs a bound); a stationary tool (robhold FALSE),

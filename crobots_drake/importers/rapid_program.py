@@ -4,9 +4,10 @@ robtargets (base frame B = ``wobj0``, mm, quaternion w, x, y, z) become world
 points ``xyz`` (m) and ``quat`` through the cell's X_WB; jointtargets become
 ``joints:`` in the robot's joint names and its controller convention (the
 values are the controller's, as crobots' ``joints:`` takes them). Moves keep
-their order; MoveJ/MoveAbsJ are ``movej`` (speed 1.0: the joint limits; the
-speeddata in a comment and a note), MoveL ``movel`` with ``tcp_speed_mm_s``
-= the speeddata's v_tcp, WaitTime ``wait``.
+their order; MoveJ is ``movej``, MoveAbsJ ``moveabsj``, MoveL ``movel``,
+each with ``tcp_speed_mm_s`` = the speeddata's v_tcp (on a joint move, as
+on ABB's controller, a limit of the TCP's speed along the joint path) and
+``speed: 1.0`` (the joint limits); WaitTime is ``wait``.
 
 I/O: ``SetDO sig, 1|0``, ``Set sig`` and ``Reset sig`` are ``set_output``
 and ``WaitDI sig, 1|0 \\MaxTime:=t`` is ``wait_input`` (timeout t s) of the
@@ -194,25 +195,23 @@ def rapid_program(text, *, path, cell):
             continue
         mapper.tool_of(m)
         said = f"{m.rapid} line {m.line}: speed {m.speed_name} = v_tcp {m.speed_mm_s:g} mm/s"
-        if m.kind == "movel":
-            if m.speed_mm_s > MAX_TCP_SPEED_MM_S:
-                raise ProgramError(f"{path}:{m.line}: MoveL speed {m.speed_name}: v_tcp "
-                                   f"{m.speed_mm_s:g} mm/s is beyond {MAX_TCP_SPEED_MM_S:g}")
-            mapper.add({"movel": names[m.target], "speed": 1.0,
-                        "tcp_speed_mm_s": float(m.speed_mm_s)},
-                       f"{said} -> tcp_speed_mm_s, zone {m.zone}", m.line)
-        else:
+        if m.speed_mm_s > MAX_TCP_SPEED_MM_S:
+            raise ProgramError(f"{path}:{m.line}: {m.rapid} speed {m.speed_name}: v_tcp "
+                               f"{m.speed_mm_s:g} mm/s is beyond {MAX_TCP_SPEED_MM_S:g}")
+        kind = "moveabsj" if m.rapid == "MoveAbsJ" else m.kind
+        mapper.add({kind: names[m.target], "speed": 1.0,
+                    "tcp_speed_mm_s": float(m.speed_mm_s)},
+                   f"{said} -> tcp_speed_mm_s, zone {m.zone}", m.line)
+        if m.kind != "movel":
             joint_speeds.append(m.line)
-            mapper.add({m.kind: names[m.target], "speed": 1.0},
-                       f"{said} (a joint move: speed 1.0, the joint limits), zone {m.zone}",
-                       m.line)
     if not mapper.instructions:
         raise ProgramError(f"{path}: PROC main() has no instruction")
     notes = mapper.notes
     if joint_speeds:
-        notes.append(f"{path}: MoveJ/MoveAbsJ speeds (v_tcp, mm/s) are not a joint speed: "
-                     "those moves are written with speed 1.0 (the joint limits), the RAPID "
-                     f"speed in a comment, line{'s' if len(joint_speeds) > 1 else ''} "
+        notes.append(f"{path}: MoveJ/MoveAbsJ v_tcp (mm/s) is a limit of the TCP's speed "
+                     "along the joint move (tcp_speed_mm_s), with the joint limits at 100 % "
+                     "(speed 1.0): RAPID has no joint speed fraction, "
+                     f"line{'s' if len(joint_speeds) > 1 else ''} "
                      f"{', '.join(map(str, joint_speeds))}")
     if mapper.kept:
         notes.append(f"{path}: MoveAbsJ with tool0 kept the active tool (a joint target does "

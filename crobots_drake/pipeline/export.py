@@ -18,13 +18,18 @@ def _flat(text):
     return " ".join(str(text).split())
 
 
-def simulated_path_of(session, sim):
-    """``(p_WTcp (K, 3) m or None, note)`` of a simulate stage's SimulationReport."""
+def simulated_path_of(session, sim, cycle=None):
+    """``(p_WTcp (K, 3) m or None, note)`` of a simulate stage's SimulationReport
+    (through each instruction's tool when the planned ``cycle`` is given)."""
     if sim is None or sim.result is None:
         why = sim.error if sim is not None else "not simulated"
         return None, f"the controller simulation gave no path ({_flat(why)})"
     result = sim.result
-    p_WTcp = session.scene.p_WTcp(result.q)
+    if cycle is None:
+        p_WTcp = session.scene.p_WTcp(result.q)
+    else:
+        from crobots_drake.workcell.loads import cycle_p_WTcp
+        p_WTcp = cycle_p_WTcp(session.scene, cycle, result.ts, result.q)
     step = float(result.ts[1] - result.ts[0]) if len(result.ts) > 1 else 0.0
     note = (f"TCP path of the controller simulation (the cell's controller: section), "
             f"{len(p_WTcp)} samples, {step:g} s apart, t = 0 to {float(result.ts[-1]):g} s; "
@@ -78,7 +83,7 @@ def export_checked(session, planned, report, *, format, path, units="m,rad",
         if sim is None:
             from crobots_drake.pipeline.simulate import simulate_program
             sim = simulate_program(session=session, cycle=planned.cycle)
-        simulated_p_WTcp, simulated_note = simulated_path_of(session, sim)
+        simulated_p_WTcp, simulated_note = simulated_path_of(session, sim, planned.cycle)
     dt = sampled_dt if sampled_dt is not None else (
         DXF_SAMPLE_PERIOD if format == "dxf" else None)
     data = make_export_data(

@@ -28,8 +28,8 @@ included; a movel's IK is of that scene's TCP), scaled by the
 instruction's speed override. A move to where the robot already is takes no
 time.
 
-A ``movel``'s ``tcp_speed_mm_s`` is a limit on the TCP's linear speed in the
-timing as well (:func:`tcp_limit`, :mod:`crobots_drake.planning.tcp_speed`).
+A move's ``tcp_speed_mm_s`` (a movel's, or a joint move's: RAPID MoveJ's
+v_tcp) is a limit on the TCP's linear speed in the timing as well (:func:`tcp_limit`, :mod:`crobots_drake.planning.tcp_speed`).
 """
 
 import bisect
@@ -286,7 +286,7 @@ def _singularity_on_line(*, kin, s, qs, solve):
 
 def tcp_limit(scene, instruction):
     """The TcpSpeedLimit (m/s, ``scene.p_WTcp``) of a movel with a TCP speed, else None."""
-    if instruction.kind != "movel" or instruction.tcp_speed is None:
+    if not instruction.is_move or instruction.tcp_speed is None:
         return None
     return TcpSpeedLimit(instruction.tcp_speed, scene.p_WTcp)
 
@@ -370,7 +370,7 @@ def cycle_limits(*, scene, cycle, n=2001):
             continue
         load = instruction_scene(scene, seg.instruction)   # the load's TCP and torques
         tcp = None
-        if seg.instruction.kind == "movel":
+        if seg.instruction.kind == "movel" or seg.instruction.tcp_speed is not None:
             tcp = tcp_limit(load, seg.instruction) or load.p_WTcp
         out.append(check_limits(seg.path, v_max=robot.velocity_limits,
                                 a_max=robot.acceleration_limits,

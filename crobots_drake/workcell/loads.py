@@ -151,4 +151,20 @@ def instruction_scene(scene, instruction):
                           where=instruction.where)
 
 
-__all__ = ["base_scene", "check_tools", "instruction_scene", "load_model", "payload_body", "scene_for_load"]
+def cycle_p_WTcp(scene, cycle, ts, qs):
+    """The TCP in the world (N, 3) m at times ``ts`` (N,) s of ``cycle`` with
+    joints ``qs`` (N, dof): each sample through the TCP of the tool active in
+    its instruction (a path sampled across a tool change stays the TCP's)."""
+    ts = np.asarray(ts, float).reshape(-1)
+    qs = np.asarray(qs, float).reshape(len(ts), -1)
+    out = np.empty((len(ts), 3))
+    if not cycle.segments:
+        return scene.p_WTcp(qs)
+    idx = cycle.segment_index(ts)
+    for k in np.unique(idx):
+        mask = idx == k
+        out[mask] = instruction_scene(scene, cycle.segments[k].instruction).p_WTcp(qs[mask])
+    return out
+
+
+__all__ = ["base_scene", "check_tools", "cycle_p_WTcp", "instruction_scene", "load_model", "payload_body", "scene_for_load"]

@@ -51,6 +51,6 @@ obstacles:
     X_WO: {translation: [0.32, 0.25, 0.075]}
     color: [0.4, 0.4, 0.45, 1]
 home: {j1_deg: 0, j2_deg: 0, j3_deg: 0, j4_deg: 0, j5_deg: 30, j6_deg: 0}
-# No exports yet: today's writers refuse tool/payload/I/O instructions; once
-# they carry them (issue 15's RAPID/KRL/URScript exports), list [csv, rapid].
-exports: []
+# The verified program as an ABB RAPID module (tooldata, loaddata,
+# robtargets, MoveL/MoveJ/MoveAbsJ, SetDO, WaitDI \MaxTime, GripLoad).
+exports: [csv, rapid]

@@ -154,6 +154,16 @@ def vel_axis_percent(joint_speeds, joint_velocity_limits):
     return np.clip(np.floor(ratio + 1e-9), MIN_VEL_PERCENT, 100).astype(int)
 
 
+def _joint_fraction(data, ins):
+    """A PTP's fraction of the joint limits: its speed override, or, for a
+    joint move the verified timing also held to a TCP speed (which a PTP
+    cannot carry), the leading axis's verified peak speed over its limit."""
+    if ins.tcp_speed is None or data.joint_speeds is None:
+        return ins.speed
+    ratio = np.asarray(data.joint_speeds[ins.point]) / np.asarray(data.joint_velocity_limits)
+    return float(min(ins.speed, max(float(np.max(ratio)), 0.01)))
+
+
 def speed_percent(speed, dof):
     """KRL ``$VEL_AXIS``/``$ACC_AXIS`` (INT 1..100) of a joint move's speed override.
 
@@ -282,7 +292,7 @@ def render_krl(data, *, name):
             return [f"$VEL.CP={robot_num(max(v, 1e-4))}"]
         out = []
         if limits is not None:
-            percent = speed_percent(g.instruction.speed, data.dof)
+            percent = speed_percent(_joint_fraction(data, g.instruction), data.dof)
             out += [f"$VEL_AXIS[{k + 1}]={p}" for k, p in enumerate(percent)]
             out += [f"$ACC_AXIS[{k + 1}]={p}" for k, p in enumerate(percent)]
         return out

@@ -82,6 +82,26 @@ def set_payload_line(tool, payload=None):
             + ", ".join(robot_num(v) for v in com) + "])")
 
 
+def _leading_axis_limits(data, joint_speeds):
+    """``(v (N,), a (N,))`` of each move: UR's movej v and a are the leading
+    axis's speed and acceleration limits, so a move the verified timing ran
+    at ``speed`` times every joint's limits is ``speed`` times the leading
+    axis's (the axis nearest its limit in the timed move). A move also held
+    to a TCP speed keeps its timed peaks. None without the joint limits."""
+    v_max, a_max = data.joint_velocity_limits, data.joint_acceleration_limits
+    if v_max is None or a_max is None or data.joint_accels is None:
+        return None
+    v = positive(joint_speeds.max(axis=1), MIN_JOINT_SPEED)
+    a = positive(data.joint_accels.max(axis=1), MIN_JOINT_SPEED)
+    for ins in data.cycle():
+        if ins.point is None or ins.tcp_speed is not None or ins.kind == "movel":
+            continue
+        lead = int(np.argmax(np.asarray(joint_speeds[ins.point]) / np.asarray(v_max)))
+        v[ins.point] = ins.speed * float(v_max[lead])
+        a[ins.point] = ins.speed * float(a_max[lead])
+    return v, a
+
+
 def render_urscript(data, *, program_name="program"):
     """A URScript program of the whole verified cycle (forms: the module docstring)."""
     joint_speeds = require(data, "joint_speeds", "urscript")
@@ -93,6 +113,12 @@ def render_urscript(data, *, program_name="program"):
         a = np.full(data.num_points, DEFAULT_JOINT_ACCEL)
         accel_note = (f"a = {DEFAULT_JOINT_ACCEL} rad/s^2 (UR default; no "
                       f"accelerations given)")
+    limited = _leading_axis_limits(data, joint_speeds)
+    if limited is not None:
+        v, a = limited
+        accel_note = ("movej v, a = the move's speed override times the leading axis's "
+                      "velocity and acceleration limits (the limits its verified timing "
+                      "used; the timed peaks for a move also held to a TCP speed)")
     equipped = data.oriented or uses_equipment(data)
     tools = require_tools(data, "urscript") if equipped else None
     units_text = "joint positions in rad, v in rad/s, a in rad/s^2, sleep in s"
@@ -104,9 +130,12 @@ def render_urscript(data, *, program_name="program"):
                        "all-revolute")
     header = header_lines(data, "urscript", units_text)
     header += axis_map_lines(data, axis_names=_AXES, units=NATIVE_UNITS)
-    header.append(f"speeds: movej v = peak joint speed of the timed move over all joints "
-                  f"(rad/s; m/s for a prismatic leading axis; a zero speed is replaced "
-                  f"by the program's smallest); {accel_note}")
+    if limited is None:
+        header.append(f"speeds: movej v = peak joint speed of the timed move over all joints "
+                      f"(rad/s; m/s for a prismatic leading axis; a zero speed is replaced "
+                      f"by the program's smallest); {accel_note}")
+    else:
+        header.append(f"speeds: {accel_note}; a movel's via points: the timed peaks")
     if equipped:
         header.append("movel: the active tool's TCP in the robot base frame; v = the "
                       "programmed TCP speed, else the timed peak (m/s); a = the timed peak "
