@@ -211,17 +211,18 @@ def test_hand_pair_reads_and_maps(tmp_path, cell_dir, scene):
     program = yaml.safe_load(out.read_text())
     ins = program["instructions"]
     kinds = [next(iter(i)) for i in ins]
-    assert kinds == ["tool", "payload", "moveabsj", "moveabsj", "movej", "movel", "set_output",
+    # The INI's $TOOL (the gripper = the robot's own tool) and $LOAD (the
+    # gripper alone) re-state the start: no tool or payload instruction.
+    assert kinds == ["moveabsj", "moveabsj", "movej", "movel", "set_output",
                      "wait", "wait_input", "movel", "movej", "movel", "set_output", "wait",
                      "movel", "moveabsj"]
-    assert ins[0] == {"tool": "default"} and ins[1] == {"payload": "none"}
     # PTP speeds: the smallest $VEL_AXIS/$ACC_AXIS in force; none set: 1.0.
     assert [i["speed"] for i in ins if "moveabsj" in i or "movej" in i] == [1.0, 0.4, 0.4, 0.4,
                                                                             0.4]
     assert [i.get("tcp_speed_mm_s") for i in ins if "movel" in i] == [250.0, 250.0, 100.0, 100.0]
-    assert ins[6] == {"set_output": {"name": "gripper_close", "value": True}}
-    assert ins[8] == {"wait_input": {"name": "part_present", "value": True, "timeout": 2.5}}
-    assert ins[12] == {"set_output": {"name": "gripper_close", "value": False}}
+    assert ins[4] == {"set_output": {"name": "gripper_close", "value": True}}
+    assert ins[6] == {"wait_input": {"name": "part_present", "value": True, "timeout": 2.5}}
+    assert ins[10] == {"set_output": {"name": "gripper_close", "value": False}}
     assert [i["wait"] for i in ins if "wait" in i] == [0.3, 0.3]
     err = proc.stderr
     assert "approximation C_PTP treated as a stop" in err and "line 26" in err
@@ -299,9 +300,10 @@ def test_named_tool_and_payload(tmp_path, cell_dir):
     path = _pair(tmp_path, src, dat, stem="tools")
     text, notes = import_program(path=path, workcell=cell_dir)
     ins = yaml.safe_load(text)["instructions"]
+    # Only changes become instructions: $LOAD={M 0.5} after $TOOL=tGripper
+    # re-states "no payload" and is not one.
     assert ins == [{"tool": "long_gripper"}, {"payload": "part"}, {"wait": 0.1},
-                   {"payload": "none"}, {"tool": "default"}, {"payload": "none"},
-                   {"payload": "part"}]
+                   {"payload": "none"}, {"tool": "default"}, {"payload": "part"}]
     assert "the payload alone" in text and "the tool and the payload" in text
     out = tmp_path / "tools.yaml"
     out.write_text(text)
@@ -379,11 +381,11 @@ def test_e6pos_form_round_trip(tmp_path, cell_dir, scene):
     proc = crobots("import", path, "--cell", cell_dir, "-o", out)
     assert proc.returncode == 0, proc.stderr
     after = _resolved(scene, out).instructions
-    assert [(i.kind, i.tool, i.payload) for i in after[:2]] == [("tool", "default", None),
-                                                                ("payload", "default", None)]
+    # $TOOL/$LOAD re-stating the start (the default tool, no payload) are not changes.
+    assert not any(i.kind in ("tool", "payload") for i in after)
     assert after[after.index(next(i for i in after if i.kind == "set_output"))].signal == (
         "gripper_close", True)
-    moves = [i for i in after[2:] if i.kind != "set_output"]
+    moves = [i for i in after if i.kind != "set_output"]
     before = [i for i in original]
     before[[k for k, i in enumerate(before) if i.kind == "wait"][1]].kind = "wait_input"
     _same_targets(scene, moves, before, "E6POS")
@@ -611,6 +613,6 @@ def test_tool_change_and_payload_check_in_pick_place_io(tmp_path):
     assert proc.returncode == 0, proc.stderr
     ins = yaml.safe_load(out.read_text())["instructions"]
     assert [i for i in ins if "tool" in i or "payload" in i] == [
-        {"tool": "gripper"}, {"payload": "none"}, {"payload": "part"}, {"payload": "none"}]
+        {"tool": "gripper"}, {"payload": "part"}, {"payload": "none"}]
     check = crobots("check", cell, out)
     assert check.returncode == 0, check.stdout + check.stderr

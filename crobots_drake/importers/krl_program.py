@@ -115,11 +115,16 @@ class _Mapper:
         self.base_count = 0         # $BASE assignments so far (a point's key)
         self.robot = model.robot
         spec_tool = model.spec.tool if model.spec is not None else cell.config.robot.tool
+        if spec_tool is None and model.spec is not None:
+            # A robot without a tool: its own "tool" is the bare flange (TCP = flange).
+            from crobots_drake.robot.spec import ToolSpec
+            spec_tool = ToolSpec()
         self.tools = ([("default", spec_tool)] if spec_tool is not None else []) + list(
             cell.config.tools.items())
         self.X_WB = cell.config.robot.X_WB.GetDeterministicValue()
         self.X_BBase = None        # None: no $BASE set yet ($NULLFRAME assumed)
         self.tool = "default"
+        self.payload = "none"      # the program starts without a payload
         self.points, self.by_key, self.instructions = [], {}, []
         self.notes, self.mapped_bases = [], []
 
@@ -362,9 +367,11 @@ class _Mapper:
                                     "timeout": step.seconds}},
                     f"{step.krl}, line {step.line} (timeout {step.seconds:g} s from its comment)"))
             elif step.kind == "tool":
+                before = self.tool
                 self.tool, _ = self.match_tool(step)
-                self.instructions.append(ImportedInstruction(
-                    {"tool": self.tool}, f"{step.krl}, line {step.line}"))
+                if self.tool != before:   # a change of tool (not a re-statement)
+                    self.instructions.append(ImportedInstruction(
+                        {"tool": self.tool}, f"{step.krl}, line {step.line}"))
             elif step.kind == "base":
                 from pydrake.math import RigidTransform
                 self.X_BBase = (RigidTransform() if step.target is None
@@ -377,8 +384,10 @@ class _Mapper:
                 name, reading = self.match_load(step)
                 if step.load.get("J"):
                     reading += "; J (inertia) read, not checked"
-                self.instructions.append(ImportedInstruction(
-                    {"payload": name}, f"{step.krl}, line {step.line}: {reading}"))
+                if name != self.payload:   # a pick-up or a drop (not a re-statement)
+                    self.payload = name
+                    self.instructions.append(ImportedInstruction(
+                        {"payload": name}, f"{step.krl}, line {step.line}: {reading}"))
         if not self.instructions:
             raise ProgramError(f"{self.path}: DEF {self.krl.name}() has no instruction")
         return self
