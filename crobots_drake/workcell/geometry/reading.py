@@ -57,12 +57,12 @@ def _check_scale(scale):
     return value
 
 
-def _resolve_existing(path):
+def _resolve_existing(path, extensions=SUPPORTED_EXTENSIONS):
     """The absolute Path of a mesh file that may be read.
 
     Checked with ``os.stat`` before anything reads it: it exists, is a regular
     file (not a device such as /dev/zero, a FIFO or a folder), is at most
-    :data:`MAX_MESH_FILE_BYTES` long and has a supported extension.
+    :data:`MAX_MESH_FILE_BYTES` long and has one of ``extensions``.
     """
     p = Path(os.path.expanduser(os.fspath(path))).absolute()
     try:
@@ -82,10 +82,10 @@ def _resolve_existing(path):
             f"mesh file {p} is {info.st_size / 2 ** 20:.0f} MiB, larger than the "
             f"{MAX_MESH_FILE_BYTES / 2 ** 20:.0f} MiB limit; decimate it in CAD")
     ext = p.suffix.lower()
-    if ext not in SUPPORTED_EXTENSIONS:
+    if ext not in extensions:
         raise WorkcellError(
             f"unsupported mesh file extension {p.suffix!r} of {p} "
-            f"(supported: {', '.join(SUPPORTED_EXTENSIONS)})")
+            f"(supported: {', '.join(extensions)})")
     return p
 
 

@@ -1,0 +1,475 @@
+"""STEP and IGES assemblies as work-cell obstacles: one named part per solid.
+
+A cell from CAD is one STEP (``.step``/``.stp``) or IGES (``.iges``/``.igs``)
+assembly. :func:`read_cad_assembly` reads it once, in a child process running
+OpenCascade (:mod:`.cad_child`: a crash or a parse error of a broken file is
+a one-line :class:`WorkcellError` naming the file and what the reader said,
+with the entity number where OpenCascade gives one), and caches the result:
+one OBJ per solid in metres, named after its STEP instance or product label
+(made unique: ``bolt``, ``bolt_2``...) with its colour, under a key of the
+file's bytes and the tessellation tolerance. A cached load runs no
+OpenCascade at all. :func:`select_parts` picks ``parts:``/``exclude:`` by
+name (an unknown name lists the known ones). :func:`register_cad_obstacle`
+makes each part a body ``<obstacle>/<part>`` with the part's convex pieces
+(:func:`~crobots_drake.workcell.geometry.obstacle.register_mesh_obstacle`,
+cached by content hash as every mesh), so clearance reports name the part.
+
+Units: OpenCascade converts the file's own length unit (its
+``LENGTH_UNIT``/``CONVERSION_BASED_UNIT``, or the IGES global section) to
+mm, the document's unit set here; the tessellation's linear deflection is
+``tolerance_mm`` in that unit, and the parts come out in metres.
+"""
+
+import dataclasses
+import hashlib
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from crobots_drake.errors import WorkcellError
+from crobots_drake.fileio import atomic_write_text
+from crobots_drake.workcell.geometry.cache import _cache_root, _obj_text, _read_capped
+from crobots_drake.workcell.geometry.reading import _resolve_existing, _warn
+
+#: CAD exchange formats read through OpenCascade, by extension.
+CAD_EXTENSIONS = {".step": "STEP", ".stp": "STEP", ".iges": "IGES", ".igs": "IGES"}
+#: Default tessellation tolerance (mm): the mesh stays within it of the surface.
+DEFAULT_TOLERANCE_MM = 0.5
+#: Smallest and largest tessellation tolerance accepted (mm).
+TOLERANCE_LIMITS_MM = (1e-3, 100.0)
+#: Wall time (s) the reader may take on one file before it is stopped.
+READ_TIME_LIMIT_S = 1800.0
+#: Bump when the meaning of a cached assembly entry changes.
+_CAD_CACHE_VERSION = 1
+#: OpenCascade's product name of a shape written without a name.
+_DEFAULT_PRODUCT = re.compile(r"^Open CASCADE (STEP|IGES) translator")
+
+
+def is_cad_file(path):
+    """True for a STEP or IGES file name (by its extension)."""
+    return Path(os.fspath(path)).suffix.lower() in CAD_EXTENSIONS
+
+
+@dataclasses.dataclass(frozen=True)
+class CadPart:
+    """One solid of an assembly, tessellated.
+
+    Attributes
+    ----------
+    name : str
+        Its instance or product name in the file, unique in the file.
+    color : tuple of 4 float or None
+        Its colour r, g, b, a in [0, 1]; None when the file gives none.
+    obj : Path
+        The cached OBJ of its triangles, vertex coordinates in m.
+    triangles : int
+        Triangles of the tessellation.
+    """
+
+    name: str
+    color: tuple | None
+    obj: Path
+    triangles: int
+
+
+@dataclasses.dataclass(frozen=True)
+class CadAssembly:
+    """What :func:`read_cad_assembly` returns."""
+
+    file: Path
+    """The STEP or IGES file."""
+    format: str
+    """"STEP" or "IGES"."""
+    units: tuple
+    """The file's own length unit names (e.g. ("INCH",)), as the reader gives them."""
+    tolerance_mm: float
+    """Tessellation tolerance (mm)."""
+    parts: list
+    """Its :class:`CadPart` s, in file order."""
+    cached: bool = False
+    """Read from the cache (no OpenCascade ran)."""
+
+    @property
+    def names(self):
+        return [p.name for p in self.parts]
+
+
+def check_tolerance(tolerance_mm):
+    """The tolerance as a float (mm) in :data:`TOLERANCE_LIMITS_MM`, else WorkcellError."""
+    try:
+        value = float(tolerance_mm)
+    except (TypeError, ValueError):
+        value = float("nan")
+    lo, hi = TOLERANCE_LIMITS_MM
+    if not (lo <= value <= hi):
+        raise WorkcellError(f"tolerance_mm {tolerance_mm!r} must be a length in mm "
+                            f"from {lo:g} to {hi:g}")
+    return value
+
+
+def _ocp_version():
+    from importlib import metadata
+    for dist in ("cadquery-ocp-novtk", "cadquery-ocp"):
+        try:
+            return f"{dist} {metadata.version(dist)}"
+        except metadata.PackageNotFoundError:
+            continue
+    return None
+
+
+def _cad_key(p, tolerance_mm):
+    from crobots_drake.workcell.geometry.cad_child import ANGULAR_DEFLECTION_RAD
+    record = {"version": _CAD_CACHE_VERSION,
+              "sha256": hashlib.sha256(_read_capped(p)).hexdigest(),
+              "format": CAD_EXTENSIONS[p.suffix.lower()],
+              "tolerance_mm": repr(float(tolerance_mm)),
+              "angular_rad": repr(ANGULAR_DEFLECTION_RAD), "reader": _ocp_version()}
+    return hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()[:32]
+
+
+def unique_names(names, fallback):
+    """Part names made unique in order: ``a, a_2, a_3``; None/empty -> ``fallback``."""
+    out, used = [], set()
+    for name in names:
+        base = (name or "").strip() or fallback
+        if _DEFAULT_PRODUCT.match(base):
+            base = fallback
+        candidate, k = base, 1
+        while candidate in used:
+            k += 1
+            candidate = f"{base}_{k}"
+        used.add(candidate)
+        out.append(candidate)
+    return out
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def _reader_messages(log_path):
+    """The error lines OpenCascade printed (stars and colours stripped), first 3."""
+    try:
+        text = Path(log_path).read_text(errors="replace")
+    except OSError:
+        return []
+    out = []
+    for line in _ANSI.sub("", text).splitlines():
+        line = line.strip().strip("*").strip()
+        if re.search(r"\bERR\b|\bFail", line):
+            out.append(re.sub(r"^ERR\s+", "", line))
+    return out[:3]
+
+
+class _ReadProgress:
+    """Progress of one CAD read on stderr.
+
+    On a terminal a rich progress bar of the solids tessellated (transient);
+    otherwise one line when reading starts and one when tessellation starts,
+    then one at most every 10 s.
+    """
+
+    def __init__(self, label):
+        self.label = label
+        self.tty = sys.stderr.isatty()
+        self.bar = self.task = None
+        self.last_line = time.monotonic()
+        self.stage = None
+        self._line(f"crobots: reading {label}...")
+
+    def _line(self, text):
+        if not self.tty:
+            sys.stderr.write(text + "\n")
+            sys.stderr.flush()
+
+    def update(self, state):
+        stage = state.get("stage")
+        if stage == "tessellate":
+            done, total = int(state.get("done", 0)), int(state.get("total", 0))
+            now = time.monotonic()
+            if self.stage != stage:
+                self._line(f"crobots: tessellating {self.label}: {total} solids")
+                self.last_line = now
+            elif now - self.last_line > 10.0:
+                self._line(f"crobots: tessellating {self.label}: {done}/{total} solids")
+                self.last_line = now
+            if self.tty and total >= 20:
+                if self.bar is None:
+                    from rich.console import Console
+                    from rich.progress import BarColumn, MofNCompleteColumn, Progress, \
+                        TextColumn, TimeElapsedColumn
+                    self.bar = Progress(TextColumn("tessellating {task.description}"),
+                                        BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                                        console=Console(stderr=True), transient=True)
+                    self.bar.start()
+                    self.task = self.bar.add_task(self.label, total=total)
+                self.bar.update(self.task, completed=done)
+        self.stage = stage
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
+
+
+def _run_reader(p, fmt, tolerance_mm, tmp):
+    """The child's result dict and arrays, or a WorkcellError naming the file."""
+    import crobots_drake
+    args = {"path": str(p), "kind": fmt.lower(), "tolerance_mm": tolerance_mm,
+            "out": os.path.join(tmp, "out.npz"), "log": os.path.join(tmp, "reader.log"),
+            "progress": os.path.join(tmp, "progress.json")}
+    with open(os.path.join(tmp, "args.json"), "w") as f:
+        json.dump(args, f)
+    env = dict(os.environ)
+    package_root = str(Path(crobots_drake.__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [package_root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    code = ("import sys; del sys.path[0]; "
+            "from crobots_drake.workcell.geometry.cad_child import _cad_child_main; "
+            "_cad_child_main()")
+    err_path = os.path.join(tmp, "stderr")
+    progress = _ReadProgress(f"{p.name} ({fmt})")
+    deadline = time.monotonic() + READ_TIME_LIMIT_S
+    try:
+        with open(err_path, "wb") as err_file:
+            proc = subprocess.Popen([sys.executable, "-c", code, os.path.join(tmp, "args.json")],
+                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                    stderr=err_file, env=env)
+            try:
+                while True:
+                    try:
+                        proc.wait(timeout=0.1)
+                        break
+                    except subprocess.TimeoutExpired:
+                        if time.monotonic() >= deadline:
+                            raise WorkcellError(
+                                f"cannot read {fmt} file {p}: the reader took longer than "
+                                f"{READ_TIME_LIMIT_S:g} s") from None
+                        try:
+                            progress.update(json.loads(Path(args["progress"]).read_text()))
+                        except (OSError, ValueError):
+                            pass
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
+    finally:
+        progress.close()
+    messages = _reader_messages(args["log"])
+    if proc.returncode != 0 or not os.path.exists(args["out"]):
+        if proc.returncode < 0:
+            try:
+                why = f"the OpenCascade reader crashed ({signal.Signals(-proc.returncode).name})"
+            except ValueError:
+                why = f"the OpenCascade reader was killed by signal {-proc.returncode}"
+        else:
+            lines = Path(err_path).read_text(errors="replace").strip().splitlines()
+            why = f"the reader failed: {lines[-1][:300] if lines else proc.returncode}"
+        try:
+            stage = json.loads(Path(args["progress"]).read_text()).get("stage")
+        except (OSError, ValueError):
+            stage = None
+        where = {"transfer": " while translating its entities to shapes",
+                 "tessellate": " while tessellating"}.get(stage, "")
+        detail = f"; it said: {'; '.join(messages)}" if messages else ""
+        raise WorkcellError(f"cannot read {fmt} file {p}: {why}{where}{detail}")
+    with np.load(args["out"]) as data:
+        info = json.loads(str(data["info"]))
+        parts = [(np.asarray(data[f"v{k}"], dtype=float), np.asarray(data[f"f{k}"]))
+                 for k in range(len(info.get("names", [])))]
+    info["messages"] = messages
+    return info, parts
+
+
+def _error_of(p, fmt, info):
+    """The one-line error of a failed read (reader status, entity, messages)."""
+    said = info.get("messages", []) + info.get("failures", [])
+    detail = f": {'; '.join(dict.fromkeys(said))}" if said else ""
+    if info.get("stage") == "read":
+        return (f"cannot read {fmt} file {p}: the {fmt} reader returned "
+                f"{info.get('reader_status')}{detail}")
+    return f"cannot read {fmt} file {p}: its entities did not translate to shapes{detail}"
+
+
+def _read_entry(entry, key):
+    try:
+        manifest = json.loads((entry / "manifest.json").read_text())
+        if manifest.get("key") != key:
+            return None
+        parts = [CadPart(name=d["name"], color=None if d["color"] is None else tuple(d["color"]),
+                         obj=entry / d["obj"], triangles=int(d["triangles"]))
+                 for d in manifest["parts"]]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not all(part.obj.is_file() for part in parts):
+        return None
+    return manifest, parts
+
+
+def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None):
+    """Reads a STEP or IGES assembly into named, tessellated parts (cached).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.step``/``.stp`` or ``.iges``/``.igs`` file.
+    tolerance_mm : float
+        Tessellation tolerance (mm): the triangles stay within it of the
+        true surface (OpenCascade's linear deflection, with an angular one
+        of :data:`~.cad_child.ANGULAR_DEFLECTION_RAD`).
+    cache_dir : str or os.PathLike or None
+        Cache folder; None for the mesh cache's default.
+
+    Returns
+    -------
+    CadAssembly
+        Its parts in file order, each an OBJ in metres with its name and colour.
+
+    Raises
+    ------
+    WorkcellError
+        The file is missing, not a regular file, too large or not STEP/IGES;
+        the reader fails (the message names the file and gives the reader's
+        status, its parse error with the line, or the entity number of a
+        failed entity) or crashes; the file has no solid or face.
+    """
+    p = Path(os.path.expanduser(os.fspath(path))).absolute()
+    fmt = CAD_EXTENSIONS.get(p.suffix.lower())
+    if fmt is None:
+        raise WorkcellError(f"{p} is not a STEP or IGES file (extensions: "
+                            f"{', '.join(CAD_EXTENSIONS)})")
+    p = _resolve_existing(p, extensions=tuple(CAD_EXTENSIONS))
+    tolerance_mm = check_tolerance(tolerance_mm)
+    root = _cache_root(cache_dir)
+    key = _cad_key(p, tolerance_mm)
+    entry = root / f"cad-{key}"
+    found = _read_entry(entry, key)
+    if found is not None:
+        manifest, parts = found
+        return CadAssembly(file=p, format=fmt, units=tuple(manifest.get("units", ())),
+                           tolerance_mm=tolerance_mm, parts=parts, cached=True)
+    with tempfile.TemporaryDirectory(prefix="crobots-cad-") as scratch:
+        info, arrays = _run_reader(p, fmt, tolerance_mm, scratch)
+    if info.get("status") != "ok":
+        raise WorkcellError(_error_of(p, fmt, info))
+    if not arrays:
+        said = info.get("messages", []) + info.get("failures", [])
+        raise WorkcellError(
+            f"{fmt} file {p} has no solid (nor any face) to use as an obstacle"
+            + (f"; the reader said: {'; '.join(said)}" if said else ""))
+    names = unique_names(info["names"], fallback=p.stem)
+    tmp = Path(tempfile.mkdtemp(prefix=f".tmp-cad-{key}-", dir=root))
+    try:
+        records = []
+        for k, ((vertices, faces), name, color) in enumerate(zip(arrays, names,
+                                                                    info["colors"])):
+            obj = f"part{k:04d}.obj"
+            (tmp / obj).write_text(_obj_text(vertices, faces, digits=12))
+            records.append({"name": name, "color": color, "obj": obj,
+                            "triangles": int(len(faces))})
+        atomic_write_text(tmp / "manifest.json", json.dumps(
+            {"key": key, "source": str(p), "format": fmt, "units": info.get("units", []),
+             "tolerance_mm": tolerance_mm, "parts": records}, indent=1))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)
+        if entry.exists():
+            shutil.rmtree(entry, ignore_errors=True)
+        try:
+            os.replace(tmp, entry)
+        except OSError:
+            if _read_entry(entry, key) is None:  # not another process's result
+                raise
+    except OSError as exc:
+        raise WorkcellError(f"cannot write CAD cache entry {entry}: {exc}") from None
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    for message in info.get("failures", []):
+        _warn(f"{fmt} file {p}: the reader reports {message} (read anyway)")
+    manifest, parts = _read_entry(entry, key)
+    return CadAssembly(file=p, format=fmt, units=tuple(info.get("units", ())),
+                       tolerance_mm=tolerance_mm, parts=parts, cached=False)
+
+
+def _listing(names, limit=30):
+    shown = ", ".join(names[:limit])
+    return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+
+
+def select_parts(assembly, *, parts=None, exclude=(), where=None):
+    """The parts of ``assembly`` chosen by name, in file order.
+
+    Parameters
+    ----------
+    assembly : CadAssembly
+    parts : list of str or None
+        Names to keep (None: all).
+    exclude : list of str
+        Names to leave out (after ``parts``).
+    where : callable or None
+        ``where(key, index)`` -> location prefix of an error ("file:line:
+        key"); None for plain messages.
+
+    Raises
+    ------
+    WorkcellError
+        A name the file does not have (the message lists the known ones), or
+        nothing left to use.
+    """
+    known = assembly.names
+    known_set = set(known)
+    for key, names in (("parts", parts or ()), ("exclude", exclude or ())):
+        for i, name in enumerate(names):
+            if name not in known_set:
+                loc = f"{where(key, i)}: " if where else ""
+                raise WorkcellError(f"{loc}unknown part {name!r} of {assembly.file.name}; "
+                                    f"its parts are: {_listing(known)}")
+    keep = set(known if parts is None else parts) - set(exclude or ())
+    chosen = [part for part in assembly.parts if part.name in keep]
+    if not chosen:
+        loc = f"{where('exclude', None)}: " if where else ""
+        raise WorkcellError(f"{loc}no part of {assembly.file.name} is left to use")
+    return chosen
+
+
+def register_cad_obstacle(*, plant, model_instance, name, X_WO, assembly, parts,
+                          color=(0.6, 0.6, 0.62, 1.0), decompose=True, cache_dir=None,
+                          params=None, time_budget_s=None):
+    """Registers each part of an assembly as a body ``<name>/<part>`` welded at X_WO.
+
+    Each body carries the part's visual mesh (its own colour, else ``color``)
+    and its convex collision pieces (see :func:`register_mesh_obstacle`).
+
+    Returns
+    -------
+    list of (CadPart, RigidBody, MeshObstacle)
+        In file order; each report is named ``<name>/<part>``, its file the CAD file.
+    """
+    from pydrake.multibody.tree import SpatialInertia
+
+    from crobots_drake.workcell.geometry.decompose import default_time_budget
+    from crobots_drake.workcell.geometry.obstacle import register_mesh_obstacle
+    budget = default_time_budget() if time_budget_s is None else time_budget_s
+    out = []
+    for part in parts:
+        body_name = f"{name}/{part.name}"
+        body = plant.AddRigidBody(body_name, model_instance, SpatialInertia.Zero())
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WO)
+        from pydrake.math import RigidTransform
+        registered = register_mesh_obstacle(
+            plant=plant, body=body, name=body_name, X_BG=RigidTransform(), path=part.obj,
+            scale=1.0, color=part.color if part.color is not None else color,
+            decompose=decompose, cache_dir=cache_dir, params=params, time_budget_s=budget)
+        report = dataclasses.replace(registered.report, name=body_name,
+                                     file=f"{assembly.file}#{part.name}")
+        out.append((part, body, dataclasses.replace(registered, report=report)))
+    return out
