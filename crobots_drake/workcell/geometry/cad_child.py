@@ -269,10 +269,14 @@ def diagnose_transfer(*, path, kind, progress):
     reader = Reader()
     reader.ReadFile(str(path))
     model = reader.Model()
+    # Interface_InterfaceModel.Number of a wrapped handle gives 0 in OCP 8.0;
+    # while the wrappers are alive, pybind11 gives the same wrapper for the
+    # same C++ entity, so they are found by identity.
+    alive = [model.Value(i) for i in range(1, model.NbEntities() + 1)] if model else []
+    numbers = {id(entity): i for i, entity in enumerate(alive, start=1)}
     for i in range(1, reader.NbRootsForTransfer() + 1):
         entity = reader.RootForTransfer(i)
-        progress({"stage": "diagnose", "root": i,
-                  "entity": int(model.Number(entity)) if model is not None else 0,
+        progress({"stage": "diagnose", "root": i, "entity": numbers.get(id(entity), 0),
                   "type": entity.DynamicType().Name() if entity is not None else ""})
         reader.TransferRoot(i)
     return {"status": "ok"}

@@ -220,13 +220,11 @@ class _ReadProgress:
             self.bar = None
 
 
-def _run_reader(p, fmt, tolerance_mm, tmp):
-    """The child's result dict and arrays, or a WorkcellError naming the file."""
+def _spawn(args, tmp, progress, label):
+    """Runs the child on ``args``; (return code, last progress state, stderr tail)."""
     import crobots_drake
-    args = {"path": str(p), "kind": fmt.lower(), "tolerance_mm": tolerance_mm,
-            "out": os.path.join(tmp, "out.npz"), "log": os.path.join(tmp, "reader.log"),
-            "progress": os.path.join(tmp, "progress.json")}
-    with open(os.path.join(tmp, "args.json"), "w") as f:
+    args_path = os.path.join(tmp, "args.json")
+    with open(args_path, "w") as f:
         json.dump(args, f)
     env = dict(os.environ)
     package_root = str(Path(crobots_drake.__file__).resolve().parent.parent)
@@ -236,51 +234,78 @@ def _run_reader(p, fmt, tolerance_mm, tmp):
             "from crobots_drake.workcell.geometry.cad_child import _cad_child_main; "
             "_cad_child_main()")
     err_path = os.path.join(tmp, "stderr")
-    progress = _ReadProgress(f"{p.name} ({fmt})")
     deadline = time.monotonic() + READ_TIME_LIMIT_S
-    try:
-        with open(err_path, "wb") as err_file:
-            proc = subprocess.Popen([sys.executable, "-c", code, os.path.join(tmp, "args.json")],
-                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                    stderr=err_file, env=env)
-            try:
-                while True:
-                    try:
-                        proc.wait(timeout=0.1)
-                        break
-                    except subprocess.TimeoutExpired:
-                        if time.monotonic() >= deadline:
-                            raise WorkcellError(
-                                f"cannot read {fmt} file {p}: the reader took longer than "
-                                f"{READ_TIME_LIMIT_S:g} s") from None
+    with open(err_path, "wb") as err_file:
+        proc = subprocess.Popen([sys.executable, "-c", code, args_path],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=err_file, env=env)
+        try:
+            while True:
+                try:
+                    proc.wait(timeout=0.1)
+                    break
+                except subprocess.TimeoutExpired:
+                    if time.monotonic() >= deadline:
+                        raise WorkcellError(
+                            f"cannot read {label}: the reader took longer than "
+                            f"{READ_TIME_LIMIT_S:g} s") from None
+                    if progress is not None:
                         try:
                             progress.update(json.loads(Path(args["progress"]).read_text()))
                         except (OSError, ValueError):
                             pass
-            finally:
-                if proc.poll() is None:
-                    proc.kill()
-                    proc.wait()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    try:
+        state = json.loads(Path(args["progress"]).read_text())
+    except (OSError, ValueError):
+        state = {}
+    lines = Path(err_path).read_text(errors="replace").strip().splitlines()
+    return proc.returncode, state, (lines[-1][:300] if lines else "")
+
+
+def _crash_reason(returncode, stderr_tail):
+    if returncode < 0:
+        try:
+            return f"the OpenCascade reader crashed ({signal.Signals(-returncode).name})"
+        except ValueError:
+            return f"the OpenCascade reader was killed by signal {-returncode}"
+    return f"the reader failed: {stderr_tail or f'exit status {returncode}'}"
+
+
+def _run_reader(p, fmt, tolerance_mm, tmp):
+    """The child's result dict and arrays, or a WorkcellError naming the file.
+
+    After a crash while translating, the file is translated once more root
+    by root (:func:`~.cad_child.diagnose_transfer`) to name the root entity
+    the reader crashes on.
+    """
+    args = {"path": str(p), "kind": fmt.lower(), "tolerance_mm": tolerance_mm,
+            "out": os.path.join(tmp, "out.npz"), "log": os.path.join(tmp, "reader.log"),
+            "progress": os.path.join(tmp, "progress.json")}
+    label = f"{fmt} file {p}"
+    progress = _ReadProgress(f"{p.name} ({fmt})")
+    try:
+        returncode, state, tail = _spawn(args, tmp, progress, label)
     finally:
         progress.close()
     messages = _reader_messages(args["log"])
-    if proc.returncode != 0 or not os.path.exists(args["out"]):
-        if proc.returncode < 0:
-            try:
-                why = f"the OpenCascade reader crashed ({signal.Signals(-proc.returncode).name})"
-            except ValueError:
-                why = f"the OpenCascade reader was killed by signal {-proc.returncode}"
-        else:
-            lines = Path(err_path).read_text(errors="replace").strip().splitlines()
-            why = f"the reader failed: {lines[-1][:300] if lines else proc.returncode}"
-        try:
-            stage = json.loads(Path(args["progress"]).read_text()).get("stage")
-        except (OSError, ValueError):
-            stage = None
+    if returncode != 0 or not os.path.exists(args["out"]):
+        why = _crash_reason(returncode, tail)
+        stage = state.get("stage")
         where = {"transfer": " while translating its entities to shapes",
-                 "tessellate": " while tessellating"}.get(stage, "")
+                 "tessellate": " while tessellating its solids"}.get(stage, "")
+        if stage == "transfer":
+            diagnose = dict(args, diagnose=True, log=os.path.join(tmp, "diagnose.log"),
+                            progress=os.path.join(tmp, "diagnose.json"))
+            code2, state2, _ = _spawn(diagnose, tmp, None, label)
+            if code2 != 0 and state2.get("stage") == "diagnose":
+                where = (f" while translating root entity #{state2['entity']}"
+                         f" ({state2.get('type') or 'unknown type'})")
         detail = f"; it said: {'; '.join(messages)}" if messages else ""
-        raise WorkcellError(f"cannot read {fmt} file {p}: {why}{where}{detail}")
+        raise WorkcellError(f"cannot read {label}: {why}{where}{detail}")
     with np.load(args["out"]) as data:
         info = json.loads(str(data["info"]))
         parts = [(np.asarray(data[f"v{k}"], dtype=float), np.asarray(data[f"f{k}"]))
@@ -296,6 +321,9 @@ def _error_of(p, fmt, info):
     if info.get("stage") == "read":
         return (f"cannot read {fmt} file {p}: the {fmt} reader returned "
                 f"{info.get('reader_status')}{detail}")
+    if info.get("stage") == "roots":
+        return (f"{fmt} file {p} has no shape to use as an obstacle: none of its "
+                f"{info.get('entities', 0)} entities is a solid, shell or face{detail}")
     return f"cannot read {fmt} file {p}: its entities did not translate to shapes{detail}"
 
 
