@@ -167,6 +167,11 @@ def _triangles_mm(shape, tolerance_mm):
     return np.concatenate(vertices), np.concatenate(faces)
 
 
+def _xs(reader):
+    """The XSControl_Reader of a CAF reader (STEP wraps one, IGES is one)."""
+    return reader.Reader() if hasattr(reader, "Reader") else reader
+
+
 def _file_units(kind, reader):
     """The file's own length unit names (informative), [] when unknown."""
     try:
@@ -176,7 +181,7 @@ def _file_units(kind, reader):
             reader.Reader().FileUnits(lengths, angles, solid_angles)
             return sorted({lengths.Value(i).ToCString()
                            for i in range(1, lengths.Length() + 1)})
-        model = reader.Reader().IGESModel() if hasattr(reader, "Reader") else None
+        model = reader.IGESModel()
         if model is not None:
             return [model.GlobalSection().UnitName().ToCString()]
     except Exception:  # the unit names are only reported, never used
@@ -188,7 +193,7 @@ def _parse_failures(kind, reader):
     """['entity #n: message', ...] of the reader's check list (fails only)."""
     out = []
     try:
-        checks = reader.Reader().WS().ModelCheckList(False)
+        checks = _xs(reader).WS().ModelCheckList(False)
         checks.Start()
         while checks.More() and len(out) < 3:
             check = checks.Value()
@@ -234,7 +239,7 @@ def read_cad(*, path, kind, tolerance_mm, progress=None):
     units = _file_units(kind, reader)
     failures = _parse_failures(kind, reader)
     roots = int(reader.NbRootsForTransfer())
-    model = reader.Reader().Model()
+    model = _xs(reader).Model()
     entities = int(model.NbEntities()) if model is not None else 0
     if roots == 0:
         return {"status": "error", "stage": "roots", "entities": entities,
