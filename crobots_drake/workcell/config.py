@@ -75,10 +75,18 @@ class MeshDecomposition:
 
 @dataclasses.dataclass
 class MeshGeometry:
-    file: str = ""          # OBJ, STL, glTF/GLB or DXF, relative to the work cell file
-    scale: float = 1.0      # file units -> m (0.001 for a file drawn in mm)
+    # OBJ, STL, glTF/GLB or DXF, or a STEP/IGES assembly (one body
+    # "<obstacle>/<part>" per solid), relative to the work cell file
+    file: str = ""
+    scale: float = 1.0      # file units -> m (0.001 for a file drawn in mm); not for STEP/IGES
     decompose: bool = True  # split a non-convex mesh into convex pieces (cached)
     decomposition: MeshDecomposition = dataclasses.field(default_factory=MeshDecomposition)
+    # STEP/IGES only: the parts (solids, by their names in the file) to use,
+    # None for all; those to leave out; the tessellation tolerance (mm; the
+    # file's own length unit is read from it).
+    parts: list[str] | None = None
+    exclude: list[str] = dataclasses.field(default_factory=list)
+    tolerance_mm: float = 0.5
 
 
 @dataclasses.dataclass
@@ -350,6 +358,7 @@ def _validate(cell):
             p = cell.resolve_path(o.mesh.file)
             if not p.exists():
                 raise WorkcellError(f"{w(*key, 'mesh', 'file')}: mesh file not found: {p.resolve()}")
+            _check_cad_keys(o.mesh, p, lambda *k: w(*key, "mesh", *k))
             for field, unit in (("time_budget_s", "s"), ("max_excess", "m")):
                 value = getattr(o.mesh.decomposition, field)
                 if not (math.isfinite(value) and value > 0):
@@ -380,6 +389,33 @@ def _validate(cell):
     if c.directives is not None and not cell.resolve_path(c.directives).exists():
         raise WorkcellError(f"{w('directives')}: directives file not found: "
                             f"{cell.resolve_path(c.directives).resolve()}")
+
+
+def _check_cad_keys(mesh, p, where):
+    """The STEP/IGES keys of a mesh obstacle: only for such a file, valid values."""
+    from crobots_drake.workcell.geometry.step import check_tolerance, is_cad_file
+    if not is_cad_file(p):
+        for field, default in (("parts", None), ("exclude", []), ("tolerance_mm", 0.5)):
+            if getattr(mesh, field) != default:
+                raise WorkcellError(f"{where(field)}: {field} is for a STEP or IGES "
+                                    f"file (.step, .stp, .iges, .igs), not {p.name}")
+        return
+    if mesh.scale != 1.0:
+        raise WorkcellError(f"{where('scale')}: a STEP or IGES file gives its own length "
+                            f"unit; remove scale {mesh.scale:g}")
+    try:
+        check_tolerance(mesh.tolerance_mm)
+    except WorkcellError as e:
+        raise WorkcellError(f"{where('tolerance_mm')}: {e}") from None
+    for field in ("parts", "exclude"):
+        names = getattr(mesh, field) or []
+        for i, name in enumerate(names):
+            if not isinstance(name, str) or not name:
+                raise WorkcellError(f"{where(field, i)}: a part name is a non-empty string")
+            if names.index(name) != i:
+                raise WorkcellError(f"{where(field, i)}: part {name!r} is listed twice")
+    if mesh.parts is not None and not mesh.parts:
+        raise WorkcellError(f"{where('parts')}: parts is empty; leave it out to use all")
 
 
 def load_workcell(path):

@@ -36,6 +36,8 @@ from crobots_drake.robot.model import AddRobot, RobotModel
 from crobots_drake.workcell.config import load_workcell, parse_joint_values
 from crobots_drake.workcell.geometry.decompose import DecompositionParams
 from crobots_drake.workcell.geometry.obstacle import register_mesh_obstacle
+from crobots_drake.workcell.geometry.step import (is_cad_file, read_cad_assembly,
+                                                  register_cad_obstacle, select_parts)
 
 
 @dataclasses.dataclass
@@ -149,7 +151,7 @@ def _allowed_pairs(*, plant, robot_instance, bodies, workcell):
     """[(body_a, body_b)] of ``allowed_collisions`` and the SRDF, checked by name."""
     config = workcell.config
     where = workcell.where
-    robot_bodies = {plant.get_body(b).name(): plant.get_body(b)
+    robot_bodies = {plant.get_body(b).name(): [plant.get_body(b)]
                     for b in plant.GetBodyIndices(robot_instance)}
     known = {**bodies, **robot_bodies}
 
@@ -182,13 +184,45 @@ def _allowed_pairs(*, plant, robot_instance, bodies, workcell):
 
 
 def _exclude_pairs(plant, scene_graph, pairs):
+    """Excludes each pair (bodies_a, bodies_b) of lists of bodies."""
     manager = scene_graph.collision_filter_manager()
     for a, b in pairs:
-        ga = plant.GetCollisionGeometriesForBody(a)
-        gb = plant.GetCollisionGeometriesForBody(b)
+        ga = [g for body in a for g in plant.GetCollisionGeometriesForBody(body)]
+        gb = [g for body in b for g in plant.GetCollisionGeometriesForBody(body)]
         if ga and gb:
             manager.Apply(CollisionFilterDeclaration().ExcludeBetween(
                 GeometrySet(ga), GeometrySet(gb)))
+
+
+def _add_cad_obstacle(*, plant, cell_instance, obstacle, where, workcell, cache_dir,
+                      bodies, mesh_reports):
+    """A STEP/IGES obstacle: one welded body ``<obstacle>/<part>`` per selected part.
+
+    ``bodies`` gets the obstacle's name -> all its part bodies (for
+    ``mounted_on`` and ``allowed_collisions``) and each part's name.
+    """
+    o = obstacle
+    path = workcell.resolve_path(o.mesh.file)
+    try:
+        assembly = read_cad_assembly(path=path, tolerance_mm=o.mesh.tolerance_mm,
+                                     cache_dir=cache_dir)
+    except CrobotsError as e:
+        raise WorkcellError(f"{where('file')}: {e}") from None
+    chosen = select_parts(assembly, parts=o.mesh.parts, exclude=o.mesh.exclude,
+                          where=lambda key, i: where(key) if i is None else where(key, i))
+    try:
+        registered = register_cad_obstacle(
+            plant=plant, model_instance=cell_instance, name=o.name,
+            X_WO=o.X_WO.GetDeterministicValue(), assembly=assembly, parts=chosen,
+            color=o.color, decompose=o.mesh.decompose, cache_dir=cache_dir,
+            params=DecompositionParams(max_excess=o.mesh.decomposition.max_excess),
+            time_budget_s=o.mesh.decomposition.time_budget_s)
+    except CrobotsError as e:
+        raise WorkcellError(f"{where('file')}: {e}") from None
+    bodies[o.name] = [body for _, body, _ in registered]
+    for part, body, mesh in registered:
+        bodies[body.name()] = [body]
+        mesh_reports.append(mesh.report)
 
 
 def load_robot_model(workcell):
@@ -270,13 +304,19 @@ def MakeScene(*, workcell, meshcat=None, cache_dir=None, robot_model=None):
     robot = robot_model.robot
 
     cell_instance = plant.AddModelInstance("workcell")
-    bodies = {}
+    bodies = {}   # obstacle (or "<obstacle>/<part>") name -> its bodies
     mesh_reports = []
     for k, o in enumerate(config.obstacles):
+        if o.mesh is not None and is_cad_file(o.mesh.file):
+            _add_cad_obstacle(plant=plant, cell_instance=cell_instance, obstacle=o,
+                              where=lambda *key, k=k: where("obstacles", k, "mesh", *key),
+                              workcell=workcell, cache_dir=cache_dir, bodies=bodies,
+                              mesh_reports=mesh_reports)
+            continue
         body = plant.AddRigidBody(o.name, cell_instance, SpatialInertia.Zero())
         plant.WeldFrames(plant.world_frame(), body.body_frame(),
                          o.X_WO.GetDeterministicValue())
-        bodies[o.name] = body
+        bodies[o.name] = [body]
         if o.box is not None:
             _register_primitive(plant, body, o.name, Box(*o.box.size), o.color)
         elif o.cylinder is not None:
@@ -311,8 +351,8 @@ def MakeScene(*, workcell, meshcat=None, cache_dir=None, robot_model=None):
 
     plant.Finalize()
     _filter(plant, scene_graph, robot_instance,
-            [bodies[m] for m in config.robot.mounted_on],
-            list(bodies.values()))
+            [b for m in config.robot.mounted_on for b in bodies[m]],
+            list({b.index(): b for group in bodies.values() for b in group}.values()))
     _exclude_pairs(plant, scene_graph, _allowed_pairs(
         plant=plant, robot_instance=robot_instance, bodies=bodies, workcell=workcell))
 

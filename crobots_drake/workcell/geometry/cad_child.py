@@ -57,16 +57,17 @@ def _label_name(label):
 
 def _label_color(color_tool, label, shape=None):
     """(r, g, b, a) of a label (surface, then generic colour), else None."""
-    from OCP.Quantity import Quantity_ColorRGBA
+    from OCP.Quantity import Quantity_ColorRGBA, Quantity_TypeOfColor
     from OCP.XCAFDoc import XCAFDoc_ColorTool, XCAFDoc_ColorType
     rgba = Quantity_ColorRGBA()
     for kind in (XCAFDoc_ColorType.XCAFDoc_ColorSurf, XCAFDoc_ColorType.XCAFDoc_ColorGen):
         found = (XCAFDoc_ColorTool.GetColor_s(label, kind, rgba) if label is not None
                  else color_tool.GetColor(shape, kind, rgba))
         if found:
-            rgb = rgba.GetRGB()
-            return (float(rgb.Red()), float(rgb.Green()), float(rgb.Blue()),
-                    float(rgba.Alpha()))
+            # A STEP file's COLOUR_RGB is sRGB, as a CAD program shows it and
+            # as Drake's illustration colours are; OpenCascade keeps linear RGB.
+            r, g, b = rgba.GetRGB().Values(Quantity_TypeOfColor.Quantity_TOC_sRGB)
+            return (float(r), float(g), float(b), float(rgba.Alpha()))
     return None
 
 

@@ -8,6 +8,7 @@ as in a CAD program. Needs ``OCP`` (cadquery-ocp); imported lazily.
 """
 
 import os
+import re
 from pathlib import Path
 
 from crobots_drake.fileio import commit, litter_path
@@ -52,7 +53,21 @@ def cut(shape, tool):
     return op.Shape()
 
 
-def write_cad_assembly(path, parts, *, unit="MM"):
+def _fix_time_stamp(path, ext, time_stamp):
+    """Replaces the writer's clock time in the file header by ``time_stamp``
+    (a datetime), so that regenerating a file gives the same bytes."""
+    data = path.read_bytes()
+    if ext in (".step", ".stp"):
+        data = re.sub(rb"(FILE_NAME\('[^']*',')[0-9T:-]+(')",
+                      lambda m: m.group(1) + time_stamp.strftime("%Y-%m-%dT%H:%M:%S").encode()
+                      + m.group(2), data, count=1)
+    else:  # the IGES global section's two 15H dates, same width
+        data = re.sub(rb"15H[0-9]{8}\.[0-9]{6}",
+                      b"15H" + time_stamp.strftime("%Y%m%d.%H%M%S").encode(), data, count=2)
+    path.write_bytes(data)
+
+
+def write_cad_assembly(path, parts, *, unit="MM", time_stamp=None):
     """Writes named, coloured solids as a STEP (.step/.stp) or IGES (.iges/.igs) file.
 
     Parameters
@@ -60,10 +75,14 @@ def write_cad_assembly(path, parts, *, unit="MM"):
     path : str or os.PathLike
         The file; its extension picks the format. Written atomically.
     parts : list of (str, TopoDS_Shape, (r, g, b) or None)
-        Each solid's name, shape (coordinates in mm) and colour in [0, 1].
+        Each solid's name, shape (coordinates in mm) and colour (sRGB, each
+        in [0, 1], as a CAD program and Drake show it).
     unit : str
         The file's length unit, a key of :data:`WRITE_UNITS`; coordinates
         are converted from mm to it.
+    time_stamp : datetime.datetime or None
+        The time written in the header; None for now. (OpenCascade 8.0 may
+        still order the colour styles differently from one run to the next.)
 
     Returns
     -------
@@ -71,7 +90,7 @@ def write_cad_assembly(path, parts, *, unit="MM"):
     """
     _quiet()
     from OCP.Interface import Interface_Static
-    from OCP.Quantity import Quantity_Color, Quantity_TOC_RGB
+    from OCP.Quantity import Quantity_Color, Quantity_TOC_sRGB
     from OCP.TCollection import TCollection_ExtendedString
     from OCP.TDataStd import TDataStd_Name
     from OCP.TDocStd import TDocStd_Document
@@ -92,7 +111,7 @@ def write_cad_assembly(path, parts, *, unit="MM"):
         TDataStd_Name.Set_s(label, TCollection_ExtendedString(str(name)))
         if rgb is not None:
             color_tool.SetColor(label, Quantity_Color(*(float(c) for c in rgb[:3]),
-                                                      Quantity_TOC_RGB),
+                                                      Quantity_TOC_sRGB),
                                 XCAFDoc_ColorType.XCAFDoc_ColorSurf)
     tmp = litter_path(path, "tmp")
     tmp_file = tmp.with_name(tmp.name + ext)  # the writers pick the format by name
@@ -121,6 +140,8 @@ def write_cad_assembly(path, parts, *, unit="MM"):
             ok = writer.Write(str(tmp_file))
         if not ok:
             raise OSError(f"cannot write {path}")
+        if time_stamp is not None:
+            _fix_time_stamp(tmp_file, ext, time_stamp)
         os.replace(tmp_file, tmp)
         commit(tmp, path)
     finally:
