@@ -114,9 +114,11 @@ def assert_one_line_error(proc, status=2):
 
 
 def without_progress(stderr):
-    """stderr without the decomposition progress lines a cold cache prints."""
+    """stderr without the progress lines a cold cache prints (decomposition,
+    STEP/IGES reading and tessellation)."""
     return "\n".join(line for line in stderr.splitlines()
-                     if not line.startswith("crobots: decomposing "))
+                     if not line.startswith(("crobots: decomposing ", "crobots: reading ",
+                                             "crobots: tessellating ")))
 
 
 def drake_tcp(scene, qs):
