@@ -36,8 +36,8 @@ from crobots_drake.robot.model import AddRobot, RobotModel
 from crobots_drake.workcell.config import load_workcell, parse_joint_values
 from crobots_drake.workcell.geometry.decompose import DecompositionParams
 from crobots_drake.workcell.geometry.obstacle import register_mesh_obstacle
-from crobots_drake.workcell.geometry.step import (is_cad_file, read_cad_assembly,
-                                                  register_cad_obstacle, select_parts)
+from crobots_drake.workcell.geometry.cad_obstacle import register_cad_obstacle
+from crobots_drake.workcell.geometry.step import is_cad_file, read_cad_assembly, select_parts
 
 
 @dataclasses.dataclass

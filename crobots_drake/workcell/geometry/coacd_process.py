@@ -110,12 +110,14 @@ class _Progress:
     line when it starts: ``crobots: decomposing tray (92 triangles)...``.
     """
 
-    def __init__(self, label, triangles):
+    def __init__(self, label, triangles, live=True):
         self.label = f"{label} ({triangles} triangles)"
         self.start = time.monotonic()
         self.status = None
         self.note = ""
-        self.tty = sys.stderr.isatty()
+        # live=False: lines only, also on a terminal (decompositions running
+        # side by side cannot share rich's one live display).
+        self.tty = sys.stderr.isatty() and live
         if not self.tty:
             sys.stderr.write(f"crobots: decomposing {self.label}...\n")
             sys.stderr.flush()

@@ -212,7 +212,7 @@ def _decompose(mesh, params, *, label, time_budget_s, progress):
 
 
 def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
-                   time_budget_s=DEFAULT_TIME_BUDGET_S, name=None):
+                   time_budget_s=DEFAULT_TIME_BUDGET_S, name=None, live_progress=True):
     """Sound convex pieces of a mesh file, decomposed once and cached on disk.
 
     A convex mesh (see :func:`is_convex`) is its own single piece. Otherwise
@@ -248,6 +248,9 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
         Wall-time budget (s) of the decomposition, refinements included.
     name : str or None
         The part's name in messages (default: the file name).
+    live_progress : bool
+        Show rich's live progress on a terminal (False: lines only, for
+        decompositions running side by side).
 
     Returns
     -------
@@ -303,7 +306,7 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
                     budget_exhausted=False)
         warnings = []
     else:
-        progress = _Progress(label, len(mesh.faces))
+        progress = _Progress(label, len(mesh.faces), live=live_progress)
         try:
             parts, info, warnings = _decompose(mesh, params, label=label,
                                                time_budget_s=time_budget_s,

@@ -105,9 +105,6 @@ def register_mesh_obstacle(*, plant, body, name, X_BG, path, scale=1.0,
     WorkcellError
         Bad file, scale or colour (see :func:`load_mesh`, :func:`decompose_mesh`).
     """
-    from pydrake.geometry import Convex, Mesh
-    from pydrake.multibody.plant import CoulombFriction
-
     rgba = _check_color(color)
     if not isinstance(name, str) or not name:
         raise WorkcellError(f"obstacle name must be a non-empty string, got {name!r}")
@@ -133,9 +130,27 @@ def register_mesh_obstacle(*, plant, body, name, X_BG, path, scale=1.0,
             target_met=False, budget_exhausted=False, cached=mesh is None,
             warnings=tuple(warnings))
         piece_paths = [visual_path]
+    return register_pieces(plant=plant, body=body, name=name, X_BG=X_BG,
+                           visual_path=visual_path, piece_paths=piece_paths, rgba=rgba,
+                           friction=friction, report=report)
+
+
+def register_pieces(*, plant, body, name, X_BG, visual_path, piece_paths, rgba,
+                    friction=None, report=None):
+    """Registers a visual mesh and convex pieces (OBJ files in m) already made.
+
+    The visual geometry ``Mesh(visual_path)`` is named ``name``, the
+    collision geometries ``Convex(piece)`` ``f"{name}/piece{k}"``.
+
+    Returns
+    -------
+    MeshObstacle
+    """
+    from pydrake.geometry import Convex, Mesh
+    from pydrake.multibody.plant import CoulombFriction
     friction = CoulombFriction(0.5, 0.5) if friction is None else friction
     visual_id = plant.RegisterVisualGeometry(
-        body, X_BG, Mesh(str(visual_path)), name, rgba)
+        body, X_BG, Mesh(str(visual_path)), name, np.asarray(rgba, dtype=float))
     collision_ids = [
         plant.RegisterCollisionGeometry(
             body, X_BG, Convex(str(piece)), f"{name}/piece{k}", friction)

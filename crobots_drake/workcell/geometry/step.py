@@ -9,10 +9,8 @@ one OBJ per solid in metres, named after its STEP instance or product label
 (made unique: ``bolt``, ``bolt_2``...) with its colour, under a key of the
 file's bytes and the tessellation tolerance. A cached load runs no
 OpenCascade at all. :func:`select_parts` picks ``parts:``/``exclude:`` by
-name (an unknown name lists the known ones). :func:`register_cad_obstacle`
-makes each part a body ``<obstacle>/<part>`` with the part's convex pieces
-(:func:`~crobots_drake.workcell.geometry.obstacle.register_mesh_obstacle`,
-cached by content hash as every mesh), so clearance reports name the part.
+name (an unknown name lists the known ones); :mod:`.cad_obstacle` makes
+each part a body ``<obstacle>/<part>`` with its convex pieces.
 
 Units: OpenCascade converts the file's own length unit (its
 ``LENGTH_UNIT``/``CONVERSION_BASED_UNIT``, or the IGES global section) to
@@ -97,6 +95,8 @@ class CadAssembly:
     """Its :class:`CadPart` s, in file order."""
     cached: bool = False
     """Read from the cache (no OpenCascade ran)."""
+    key: str = ""
+    """Its cache key (file bytes, tolerance, reader version)."""
 
     @property
     def names(self):
@@ -383,7 +383,7 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
     if found is not None:
         manifest, parts = found
         return CadAssembly(file=p, format=fmt, units=tuple(manifest.get("units", ())),
-                           tolerance_mm=tolerance_mm, parts=parts, cached=True)
+                           tolerance_mm=tolerance_mm, parts=parts, cached=True, key=key)
     with tempfile.TemporaryDirectory(prefix="crobots-cad-") as scratch:
         info, arrays = _run_reader(p, fmt, tolerance_mm, scratch)
     if info.get("status") != "ok":
@@ -425,7 +425,7 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
         _warn(f"{fmt} file {p}: the reader reports {message} (read anyway)")
     manifest, parts = _read_entry(entry, key)
     return CadAssembly(file=p, format=fmt, units=tuple(info.get("units", ())),
-                       tolerance_mm=tolerance_mm, parts=parts, cached=False)
+                       tolerance_mm=tolerance_mm, parts=parts, cached=False, key=key)
 
 
 def _listing(names, limit=30):
@@ -467,37 +467,3 @@ def select_parts(assembly, *, parts=None, exclude=(), where=None):
         loc = f"{where('exclude', None)}: " if where else ""
         raise WorkcellError(f"{loc}no part of {assembly.file.name} is left to use")
     return chosen
-
-
-def register_cad_obstacle(*, plant, model_instance, name, X_WO, assembly, parts,
-                          color=(0.6, 0.6, 0.62, 1.0), decompose=True, cache_dir=None,
-                          params=None, time_budget_s=None):
-    """Registers each part of an assembly as a body ``<name>/<part>`` welded at X_WO.
-
-    Each body carries the part's visual mesh (its own colour, else ``color``)
-    and its convex collision pieces (see :func:`register_mesh_obstacle`).
-
-    Returns
-    -------
-    list of (CadPart, RigidBody, MeshObstacle)
-        In file order; each report is named ``<name>/<part>``, its file the CAD file.
-    """
-    from pydrake.multibody.tree import SpatialInertia
-
-    from crobots_drake.workcell.geometry.decompose import default_time_budget
-    from crobots_drake.workcell.geometry.obstacle import register_mesh_obstacle
-    budget = default_time_budget() if time_budget_s is None else time_budget_s
-    out = []
-    for part in parts:
-        body_name = f"{name}/{part.name}"
-        body = plant.AddRigidBody(body_name, model_instance, SpatialInertia.Zero())
-        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WO)
-        from pydrake.math import RigidTransform
-        registered = register_mesh_obstacle(
-            plant=plant, body=body, name=body_name, X_BG=RigidTransform(), path=part.obj,
-            scale=1.0, color=part.color if part.color is not None else color,
-            decompose=decompose, cache_dir=cache_dir, params=params, time_budget_s=budget)
-        report = dataclasses.replace(registered.report, name=body_name,
-                                     file=f"{assembly.file}#{part.name}")
-        out.append((part, body, dataclasses.replace(registered, report=report)))
-    return out
