@@ -71,10 +71,16 @@ def test_example_cell_loads_and_builds(name, as_file):
     scene = MakeScene(workcell=target)
     names = [o.name for o in cell.config.obstacles]
     assert scene.obstacle_names == names
-    # Each obstacle is a body of the plant named after it, with collision geometry.
+    # Each obstacle is a body of the plant named after it, with collision
+    # geometry; a STEP/IGES assembly is one body "<name>/<part>" per part.
+    plant = scene.plant
+    cell_bodies = [plant.get_body(b).name() for b in
+                   plant.GetBodyIndices(plant.GetModelInstanceByName("workcell"))]
     for n in names:
-        body = scene.plant.GetBodyByName(n)
-        assert scene.plant.GetCollisionGeometriesForBody(body)
+        bodies = [b for b in cell_bodies if b == n or b.startswith(n + "/")]
+        assert bodies, n
+        for b in bodies:
+            assert plant.GetCollisionGeometriesForBody(plant.GetBodyByName(b))
     # Home is inside the limits and the closed-form FK agrees with the plant's
     # tcp frame (world), an independent model of the same robot.
     assert np.all(scene.q_home >= scene.robot.lower - 1e-12)
