@@ -26,3 +26,4 @@ obstacles:
 home: {base_deg: 0, shoulder_deg: 0, elbow_deg: 90}
 positions:
   ready: {base_deg: 0, shoulder_deg: 20, elbow_deg: 80}
+exports: [csv, rapid]
