@@ -334,3 +334,53 @@ def test_the_cli_exits_2_naming_a_broken_step_file(files, kind, tmp_path):
     err = assert_one_line_error(proc, status=2)
     assert "cell.step" in err and "mesh.file" in err, err
     assert re.search(r"cannot read STEP file|has no shape", err), err
+
+
+def test_non_convex_parts_are_decomposed_side_by_side_then_read_from_one_index(
+        files, monkeypatch, capfd):
+    from scipy.spatial import ConvexHull
+    folder = files["root"] / "cells" / "trays"
+    folder.mkdir(parents=True)
+
+    def tray(x_mm):   # 200 x 150 x 100 mm, an open pocket 120 x 90 x 70 mm deep
+        return cut(box_mm((200, 150, 100), (x_mm, 0, 0)),
+                   box_mm((120, 90, 80), (x_mm + 40, 30, 30)))
+
+    write_cad_assembly(folder / "trays.step", [("left", tray(0), None),
+                                               ("right", tray(300), None)])
+    _cell(folder, "  - name: trays\n    mesh: {file: trays.step}\n"
+                  "    X_WO: {translation: [0.5, -0.1, 0.0]}")
+    monkeypatch.setenv("CROBOTS_DECOMPOSITION_WORKERS", "2")
+    cache = files["root"] / "cache-trays"
+    scene = MakeScene(workcell=folder, cache_dir=cache)
+    err = capfd.readouterr().err
+    assert err.count("crobots: decomposing trays/") == 2, err
+    reports = {m.name: m for m in scene.meshes}
+    assert set(reports) == {"trays/left", "trays/right"}
+    plant, inspector = scene.plant, scene.scene_graph.model_inspector()
+
+    def pieces(body):
+        return [inspector.GetShape(g).source().path()
+                for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body))]
+
+    for name, x0 in (("trays/left", 0.0), ("trays/right", 0.3)):
+        report = reports[name]
+        assert report.method == "coacd" and report.pieces >= 2 and not report.cached
+        assert report.deficit <= report.pad + 1e-12     # the pieces contain the tray
+        # The pocket stays open: its centre (35 mm from the floor, 45 mm from
+        # the nearest wall) lies outside every piece (part coordinates, m).
+        centre = np.array([x0 + 0.100, 0.075, 0.065])
+        for path in pieces(name):
+            eq = ConvexHull(trimesh.load(path, force="mesh").vertices).equations
+            assert np.max(eq[:, :3] @ centre + eq[:, 3]) > 0.02, path
+    # Loaded again: every part from the index, the same piece files, nothing decomposed.
+    again = MakeScene(workcell=folder, cache_dir=cache)
+    assert "decomposing" not in capfd.readouterr().err
+    assert all(m.cached for m in again.meshes)
+    assert [(m.name, m.pieces) for m in again.meshes] == \
+        [(m.name, m.pieces) for m in scene.meshes]
+    again_plant = again.plant
+    for name in reports:
+        assert [again.scene_graph.model_inspector().GetShape(g).source().path()
+                for g in again_plant.GetCollisionGeometriesForBody(
+                    again_plant.GetBodyByName(name))] == pieces(name)
