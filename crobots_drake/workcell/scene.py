@@ -4,7 +4,9 @@
 body of the ``workcell`` model instance, named after the obstacle and welded
 to the world at its ``X_WO``, so reports name obstacles by their names. Mesh
 obstacles get one visual mesh and one ``Convex`` collision geometry per
-convex piece (:mod:`crobots_drake.workcell.geometry`).
+convex piece (:mod:`crobots_drake.workcell.geometry`); a STEP/IGES
+assembly is one body ``<obstacle>/<part>`` per part, and ``mounted_on`` and
+``allowed_collisions`` name either the obstacle (all its parts) or a part.
 
 Collision filters. MultibodyPlant filters bodies connected by a joint
 (adjacent robot links) and everything welded together; the robot's base is

@@ -1,7 +1,7 @@
 """CAD geometry import for work-cell obstacles.
 
 A work cell's fixtures, conveyors and enclosures come from CAD as triangle or
-polygon meshes (OBJ, STL, glTF/GLB, DXF). Drake's point-contact and distance
+polygon meshes (OBJ, STL, glTF/GLB, DXF) or as STEP/IGES assemblies. Drake's point-contact and distance
 queries treat a ``Mesh``/``Convex`` collision shape as its *convex hull*, so a
 fixture with a pocket, or an enclosure with a door, would always "collide" with
 a robot reaching into it. This package, one concept per module:
@@ -24,7 +24,13 @@ a robot reaching into it. This package, one concept per module:
 * :mod:`.cache` keeps the metre-scale OBJ copies and the pieces on disk;
 * :mod:`.obstacle` registers one visual geometry plus one ``Convex``
   collision geometry per piece on a MultibodyPlant
-  (``register_mesh_obstacle``).
+  (``register_mesh_obstacle``);
+* :mod:`.step` reads a STEP/IGES assembly into named, coloured parts in
+  metres (``read_cad_assembly``, cached; ``select_parts``), OpenCascade
+  running in a child process (:mod:`.cad_child`); :mod:`.cad_obstacle`
+  registers each part as a body ``<obstacle>/<part>``
+  (``register_cad_obstacle``); :mod:`.cad_write` writes such assemblies
+  (example cells, tests).
 
 Units: every mesh returned or written here is in metres; the ``scale`` argument
 converts the file's units to metres (0.001 for a file drawn in mm).
