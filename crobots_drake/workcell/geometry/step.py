@@ -172,9 +172,9 @@ def _reader_messages(log_path):
 class _ReadProgress:
     """Progress of one CAD read on stderr.
 
-    On a terminal a rich progress bar of the solids tessellated (transient);
-    otherwise one line when reading starts and one when tessellation starts,
-    then one at most every 10 s.
+    On a terminal a rich progress bar (transient): reading, translating,
+    then the solids tessellated out of the total. Otherwise one line when
+    reading starts, one when tessellation starts, then one at most every 10 s.
     """
 
     def __init__(self, label):
@@ -183,7 +183,17 @@ class _ReadProgress:
         self.bar = self.task = None
         self.last_line = time.monotonic()
         self.stage = None
-        self._line(f"crobots: reading {label}...")
+        if self.tty:
+            from rich.console import Console
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress,
+                                       TextColumn, TimeElapsedColumn)
+            self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                                MofNCompleteColumn(), TimeElapsedColumn(),
+                                console=Console(stderr=True), transient=True)
+            self.bar.start()
+            self.task = self.bar.add_task(f"reading {label}", total=None)
+        else:
+            self._line(f"crobots: reading {label}...")
 
     def _line(self, text):
         if not self.tty:
@@ -192,26 +202,20 @@ class _ReadProgress:
 
     def update(self, state):
         stage = state.get("stage")
-        if stage == "tessellate":
+        now = time.monotonic()
+        if stage == "transfer" and self.bar is not None and self.stage != stage:
+            self.bar.update(self.task, description=f"translating {self.label}")
+        elif stage == "tessellate":
             done, total = int(state.get("done", 0)), int(state.get("total", 0))
-            now = time.monotonic()
             if self.stage != stage:
                 self._line(f"crobots: tessellating {self.label}: {total} solids")
                 self.last_line = now
             elif now - self.last_line > 10.0:
                 self._line(f"crobots: tessellating {self.label}: {done}/{total} solids")
                 self.last_line = now
-            if self.tty and total >= 20:
-                if self.bar is None:
-                    from rich.console import Console
-                    from rich.progress import BarColumn, MofNCompleteColumn, Progress, \
-                        TextColumn, TimeElapsedColumn
-                    self.bar = Progress(TextColumn("tessellating {task.description}"),
-                                        BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                                        console=Console(stderr=True), transient=True)
-                    self.bar.start()
-                    self.task = self.bar.add_task(self.label, total=total)
-                self.bar.update(self.task, completed=done)
+            if self.bar is not None:
+                self.bar.update(self.task, description=f"tessellating {self.label}",
+                                total=total, completed=done)
         self.stage = stage
 
     def close(self):
