@@ -115,6 +115,16 @@ def test_a_step_file_in_inches_is_scaled_by_its_unit(files):
                                atol=1e-12)
 
 
+def test_an_iges_file_in_inches_is_scaled_by_its_unit(files):
+    path = write_cad_assembly(files["root"] / "inch.iges",
+                              [("block", box_mm((25.4, 50.8, 76.2)), None)], unit="INCH")
+    assert re.search(r",4HINCH,", path.read_text())     # the global section's unit
+    assembly = read_cad_assembly(path=path, cache_dir=files["cache"])
+    assert assembly.units == ("INCH",)
+    np.testing.assert_allclose(_mesh(assembly.parts[0]).bounds,
+                               [[0, 0, 0], [0.0254, 0.0508, 0.0762]], atol=1e-9)
+
+
 @pytest.mark.parametrize("tolerance_mm", [0.05, 0.5, 2.0])
 def test_a_cylinder_tessellation_stays_within_the_tolerance(files, tolerance_mm):
     r_mm, h_mm = 50.0, 100.0
