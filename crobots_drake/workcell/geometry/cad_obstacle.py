@@ -90,7 +90,7 @@ def _decompose_parts(jobs, *, root, decompose, params, time_budget_s):
         part, body = job
         result = decompose_mesh(path=part.obj, scale=1.0, cache_dir=root, params=params,
                                 time_budget_s=time_budget_s, name=body,
-                                live_progress=workers == 1)
+                                live_progress=workers == 1, visual_copy=False)
         return part.name, (result.pieces, result.report)
 
     if workers <= 1:

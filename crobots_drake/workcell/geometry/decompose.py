@@ -212,7 +212,8 @@ def _decompose(mesh, params, *, label, time_budget_s, progress):
 
 
 def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
-                   time_budget_s=DEFAULT_TIME_BUDGET_S, name=None, live_progress=True):
+                   time_budget_s=DEFAULT_TIME_BUDGET_S, name=None, live_progress=True,
+                   visual_copy=True):
     """Sound convex pieces of a mesh file, decomposed once and cached on disk.
 
     A convex mesh (see :func:`is_convex`) is its own single piece. Otherwise
@@ -251,6 +252,9 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
     live_progress : bool
         Show rich's live progress on a terminal (False: lines only, for
         decompositions running side by side).
+    visual_copy : bool
+        Also cache the metre-scale OBJ copy of the mesh (False for a file
+        that is one already, such as a STEP part's).
 
     Returns
     -------
@@ -291,7 +295,7 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
                 _warn(message)
             return ConvexDecomposition(pieces=pieces, report=report)
 
-    _, load_warnings, mesh = _visual_obj(p, scale, root)
+    _, load_warnings, mesh = _visual_obj(p, scale, root) if visual_copy else (None, [], None)
     if mesh is None:
         mesh, load_warnings = _load(p, scale)
     for message in load_warnings:
