@@ -394,3 +394,20 @@ def test_non_convex_parts_are_decomposed_side_by_side_then_read_from_one_index(
         assert [again.scene_graph.model_inspector().GetShape(g).source().path()
                 for g in again_plant.GetCollisionGeometriesForBody(
                     again_plant.GetBodyByName(name))] == pieces(name)
+
+
+def test_decompose_false_makes_each_part_its_hull(files):
+    folder = files["root"] / "cells" / "hulls"
+    folder.mkdir(parents=True)
+    (folder / "assembly.stp").write_bytes(files["assembly"].read_bytes())
+    _cell(folder, "  - name: kit\n    mesh: {file: assembly.stp, decompose: false, "
+                  "exclude: [assembly]}")
+    scene = MakeScene(workcell=folder, cache_dir=files["cache"])
+    assert [m.name for m in scene.meshes] == ["kit/table", "kit/bolt", "kit/bolt_2"]
+    assert {m.method for m in scene.meshes} == {"hull (decompose: false)"}
+    assert all(m.file.endswith(f"assembly.stp#{m.name[4:]}") for m in scene.meshes)
+    plant = scene.plant
+    for m in scene.meshes:
+        assert len(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(m.name))) == 1
+    with pytest.raises(RuntimeError):
+        plant.GetBodyByName("kit/assembly")   # excluded
