@@ -173,7 +173,9 @@ def test_an_iges_file_reads_its_solids(files):
 
 def test_a_second_read_comes_from_the_cache(files, capfd):
     first = read_cad_assembly(path=files["box"], tolerance_mm=0.25, cache_dir=files["cache"])
-    capfd.readouterr()
+    err = capfd.readouterr().err        # progress lines (stderr is not a terminal here)
+    assert err.splitlines() == ["crobots: reading box.step (STEP)...",
+                                "crobots: tessellating box.step (STEP): 1 solids"]
     again = read_cad_assembly(path=files["box"], tolerance_mm=0.25, cache_dir=files["cache"])
     assert again.cached and not first.cached
     assert [p.obj for p in again.parts] == [p.obj for p in first.parts]
