@@ -413,3 +413,58 @@ def test_decompose_false_makes_each_part_its_hull(files):
         assert len(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(m.name))) == 1
     with pytest.raises(RuntimeError):
         plant.GetBodyByName("kit/assembly")   # excluded
+
+
+def test_assembly_instances_compose_their_locations_and_keep_instance_names(files):
+    # An XCAF assembly: a "cell" holding a "frame" (at y = 1000 mm) that holds
+    # three instances of one "bracket" product at x = 0, 500, 1000 mm; the
+    # second instance has a name of its own.
+    from OCP.gp import gp_Trsf, gp_Vec
+    from OCP.Quantity import Quantity_Color, Quantity_TOC_sRGB
+    from OCP.STEPCAFControl import STEPCAFControl_Writer
+    from OCP.STEPControl import STEPControl_StepModelType
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.XCAFDoc import XCAFDoc_ColorType, XCAFDoc_DocumentTool
+
+    def name(label, text):
+        TDataStd_Name.Set_s(label, TCollection_ExtendedString(text))
+
+    def moved(x, y):
+        t = gp_Trsf()
+        t.SetTranslation(gp_Vec(x, y, 0.0))
+        return TopLoc_Location(t)
+
+    doc = TDocStd_Document(TCollection_ExtendedString("XmlOcaf"))
+    XCAFDoc_DocumentTool.SetLengthUnit_s(doc, 1e-3)
+    shapes = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    bracket = shapes.AddShape(box_mm((100, 50, 20)), False)
+    name(bracket, "bracket")
+    XCAFDoc_DocumentTool.ColorTool_s(doc.Main()).SetColor(
+        bracket, Quantity_Color(0.1, 0.2, 0.3, Quantity_TOC_sRGB),
+        XCAFDoc_ColorType.XCAFDoc_ColorSurf)
+    frame = shapes.NewShape()
+    name(frame, "frame")
+    for k, x in enumerate((0.0, 500.0, 1000.0)):
+        component = shapes.AddComponent(frame, bracket, moved(x, 0.0))
+        if k == 1:
+            name(component, "bracket_left")
+    cell = shapes.NewShape()
+    name(cell, "cell")
+    shapes.AddComponent(cell, frame, moved(0.0, 1000.0))
+    shapes.UpdateAssemblies()
+    writer = STEPCAFControl_Writer()
+    writer.SetNameMode(True)
+    writer.SetColorMode(True)
+    assert writer.Transfer(doc, STEPControl_StepModelType.STEPControl_AsIs)
+    path = files["root"] / "instances.step"
+    writer.Write(str(path))
+
+    assembly = read_cad_assembly(path=path, cache_dir=files["cache"])
+    assert assembly.names == ["bracket", "bracket_left", "bracket_2"]
+    for part, x in zip(assembly.parts, (0.0, 0.5, 1.0)):
+        np.testing.assert_allclose(_mesh(part).bounds,
+                                   [[x, 1.0, 0.0], [x + 0.1, 1.05, 0.02]], atol=1e-12)
+        np.testing.assert_allclose(part.color, (0.1, 0.2, 0.3, 1.0), atol=1e-6)
