@@ -468,3 +468,18 @@ def test_assembly_instances_compose_their_locations_and_keep_instance_names(file
         np.testing.assert_allclose(_mesh(part).bounds,
                                    [[x, 1.0, 0.0], [x + 0.1, 1.05, 0.02]], atol=1e-12)
         np.testing.assert_allclose(part.color, (0.1, 0.2, 0.3, 1.0), atol=1e-6)
+
+
+def test_a_failed_entity_is_warned_about_by_number_also_from_the_cache(files, capfd):
+    # The box's first point removed: the entity that refers to it fails the
+    # reader's check; the solid is still read.
+    text = files["box"].read_text()
+    first = re.search(r"^#\d+ = CARTESIAN_POINT\(.*\);\n", text, flags=re.M)
+    path = _broken(files, "dangling.step", (text[:first.start()] + text[first.end():]).encode())
+    warning = (r"crobots: warning: STEP file .*dangling\.step: the reader reports entity "
+               r"#\d+: .+ \(read anyway\)")
+    cold = read_cad_assembly(path=path, cache_dir=files["cache"])
+    assert re.search(warning, capfd.readouterr().err)
+    assert cold.names == ["box"]
+    again = read_cad_assembly(path=path, cache_dir=files["cache"])
+    assert again.cached and re.search(warning, capfd.readouterr().err)

@@ -386,6 +386,8 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
     found = _read_entry(entry, key)
     if found is not None:
         manifest, parts = found
+        for message in manifest.get("warnings", []):
+            _warn(message)
         return CadAssembly(file=p, format=fmt, units=tuple(manifest.get("units", ())),
                            tolerance_mm=tolerance_mm, parts=parts, cached=True, key=key)
     with tempfile.TemporaryDirectory(prefix="crobots-cad-") as scratch:
@@ -398,6 +400,8 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
             f"{fmt} file {p} has no solid (nor any face) to use as an obstacle"
             + (f"; the reader said: {'; '.join(said)}" if said else ""))
     names = unique_names(info["names"], fallback=p.stem)
+    warnings = [f"{fmt} file {p}: the reader reports {message} (read anyway)"
+                for message in info.get("failures", [])]
     tmp = Path(tempfile.mkdtemp(prefix=f".tmp-cad-{key}-", dir=root))
     try:
         records = []
@@ -409,7 +413,8 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
                             "triangles": int(len(faces))})
         atomic_write_text(tmp / "manifest.json", json.dumps(
             {"key": key, "source": str(p), "format": fmt, "units": info.get("units", []),
-             "tolerance_mm": tolerance_mm, "parts": records}, indent=1))
+             "tolerance_mm": tolerance_mm, "warnings": warnings, "parts": records},
+            indent=1))
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)
@@ -425,8 +430,8 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
-    for message in info.get("failures", []):
-        _warn(f"{fmt} file {p}: the reader reports {message} (read anyway)")
+    for message in warnings:
+        _warn(message)
     manifest, parts = _read_entry(entry, key)
     return CadAssembly(file=p, format=fmt, units=tuple(info.get("units", ())),
                        tolerance_mm=tolerance_mm, parts=parts, cached=False, key=key)
