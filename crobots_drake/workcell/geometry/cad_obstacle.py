@@ -19,6 +19,8 @@ import dataclasses
 import hashlib
 import json
 import os
+import sys
+import time
 from pathlib import Path
 
 from crobots_drake.errors import WorkcellError
@@ -31,6 +33,8 @@ from crobots_drake.workcell.geometry.report import MeshReport
 #: the CPU count, at most 8).
 WORKERS_ENV = "CROBOTS_DECOMPOSITION_WORKERS"
 _INDEX_VERSION = 1
+#: Assemblies with at least this many parts to decompose get an overall progress display.
+PROGRESS_MIN_PARTS = 20
 
 
 def decomposition_workers():
@@ -78,26 +82,88 @@ def _hull_report(body_name, part, time_budget_s):
                       target_met=False, budget_exhausted=False, cached=False)
 
 
-def _decompose_parts(jobs, *, root, decompose, params, time_budget_s):
+class _PartsProgress:
+    """Progress over the parts of one assembly being decomposed (stderr).
+
+    Shown from :data:`PROGRESS_MIN_PARTS` parts on: on a terminal a rich bar
+    (transient; the parts' own lines print above it), otherwise a line when
+    it starts and one at most every 10 s.
+    """
+
+    def __init__(self, label, total, workers):
+        self.label, self.total, self.done = label, total, 0
+        self.shown = total >= PROGRESS_MIN_PARTS
+        self.tty = sys.stderr.isatty()
+        self.bar = None
+        self.last = time.monotonic()
+        if not self.shown:
+            return
+        if self.tty:
+            from rich.console import Console
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress,
+                                       TextColumn, TimeElapsedColumn)
+            self.bar = Progress(TextColumn(f"decomposing {label}"), BarColumn(),
+                                MofNCompleteColumn(), TimeElapsedColumn(),
+                                console=Console(stderr=True), transient=True)
+            self.bar.start()
+            self.task = self.bar.add_task(label, total=total)
+        else:
+            self._line(f"crobots: decomposing {label}: {total} parts, {workers} at a time")
+
+    def _line(self, text):
+        sys.stderr.write(text + "\n")
+        sys.stderr.flush()
+
+    def step(self):
+        self.done += 1
+        if not self.shown:
+            return
+        if self.bar is not None:
+            self.bar.update(self.task, completed=self.done)
+        elif time.monotonic() - self.last > 10.0:
+            self._line(f"crobots: decomposing {self.label}: {self.done}/{self.total} parts")
+            self.last = time.monotonic()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
+
+
+def _decompose_parts(jobs, *, root, decompose, params, time_budget_s, label):
     """{part name: (pieces, MeshReport)} of [(part, body name)], side by side."""
     from crobots_drake.workcell.geometry.decompose import decompose_mesh
     if not decompose:
         return {part.name: ([part.obj], _hull_report(body, part, time_budget_s))
                 for part, body in jobs}
     workers = min(decomposition_workers(), len(jobs))
+    progress = _PartsProgress(label, len(jobs), workers)
 
     def one(job):
         part, body = job
         result = decompose_mesh(path=part.obj, scale=1.0, cache_dir=root, params=params,
                                 time_budget_s=time_budget_s, name=body,
-                                live_progress=workers == 1, visual_copy=False)
+                                live_progress=workers == 1 and not progress.shown,
+                                visual_copy=False)
         return part.name, (result.pieces, result.report)
 
-    if workers <= 1:
-        return dict(one(job) for job in jobs)
-    with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
-        # Threads suffice: each CoACD run is a child process of its own.
-        return dict(pool.map(one, jobs))
+    out = {}
+    try:
+        if workers <= 1:
+            for job in jobs:
+                name, value = one(job)
+                out[name] = value
+                progress.step()
+            return out
+        with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
+            # Threads suffice: each CoACD run is a child process of its own.
+            for future in concurrent.futures.as_completed([pool.submit(one, j) for j in jobs]):
+                name, value = future.result()
+                out[name] = value
+                progress.step()
+        return {part.name: out[part.name] for part, _ in jobs}   # in file order
+    finally:
+        progress.close()
 
 
 def register_cad_obstacle(*, plant, model_instance, name, X_WO, assembly, parts,
@@ -160,7 +226,7 @@ def register_cad_obstacle(*, plant, model_instance, name, X_WO, assembly, parts,
     missing = [(part, body_names[part.name]) for part in parts if part.name not in found]
     if missing:
         found.update(_decompose_parts(missing, root=root, decompose=decompose,
-                                      params=params, time_budget_s=budget))
+                                      params=params, time_budget_s=budget, label=name))
         entries = {n: {"pieces": [_relative(p, root) for p in pieces],
                        "report": report.to_dict(), "label": body_names[n]}
                    for n, (pieces, report) in found.items()}
