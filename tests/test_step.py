@@ -483,3 +483,21 @@ def test_a_failed_entity_is_warned_about_by_number_also_from_the_cache(files, ca
     assert cold.names == ["box"]
     again = read_cad_assembly(path=path, cache_dir=files["cache"])
     assert again.cached and re.search(warning, capfd.readouterr().err)
+
+
+def test_an_assembly_of_many_parts_shows_one_progress_line_for_its_decomposition(
+        files, monkeypatch, capfd):
+    folder = files["root"] / "cells" / "many"
+    folder.mkdir(parents=True)
+    write_cad_assembly(folder / "many.step", [(f"block{k}", box_mm((30, 30, 30), (50 * k, 0, 0)),
+                                               None) for k in range(20)])
+    _cell(folder, "  - name: many\n    mesh: {file: many.step}")
+    monkeypatch.setenv("CROBOTS_DECOMPOSITION_WORKERS", "2")
+    capfd.readouterr()
+    scene = MakeScene(workcell=folder, cache_dir=files["cache"])
+    err = capfd.readouterr().err.splitlines()
+    assert "crobots: decomposing many: 20 parts, 2 at a time" in err, err
+    assert [m.name for m in scene.meshes] == [f"many/block{k}" for k in range(20)]  # file order
+    for k in (0, 19):   # a box: one convex piece
+        body = scene.plant.GetBodyByName(f"many/block{k}")
+        assert len(scene.plant.GetCollisionGeometriesForBody(body)) == 1
