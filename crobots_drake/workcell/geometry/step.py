@@ -418,13 +418,14 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)
-        if entry.exists():
-            shutil.rmtree(entry, ignore_errors=True)
-        try:
-            os.replace(tmp, entry)
-        except OSError:
-            if _read_entry(entry, key) is None:  # not another process's result
-                raise
+        if _read_entry(entry, key) is None:   # else another process finished it first
+            if entry.exists():                 # an incomplete entry
+                shutil.rmtree(entry, ignore_errors=True)
+            try:
+                os.replace(tmp, entry)
+            except OSError:
+                if _read_entry(entry, key) is None:  # not another process's result
+                    raise
     except OSError as exc:
         raise WorkcellError(f"cannot write CAD cache entry {entry}: {exc}") from None
     finally:
@@ -432,7 +433,11 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
             shutil.rmtree(tmp, ignore_errors=True)
     for message in warnings:
         _warn(message)
-    manifest, parts = _read_entry(entry, key)
+    found = _read_entry(entry, key)
+    if found is None:
+        raise WorkcellError(f"CAD cache entry {entry} was removed while it was written; "
+                            "load again")
+    manifest, parts = found
     return CadAssembly(file=p, format=fmt, units=tuple(info.get("units", ())),
                        tolerance_mm=tolerance_mm, parts=parts, cached=False, key=key)
 
