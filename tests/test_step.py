@@ -501,3 +501,15 @@ def test_an_assembly_of_many_parts_shows_one_progress_line_for_its_decomposition
     for k in (0, 19):   # a box: one convex piece
         body = scene.plant.GetBodyByName(f"many/block{k}")
         assert len(scene.plant.GetCollisionGeometriesForBody(body)) == 1
+
+
+def test_a_part_too_small_for_a_cell_is_refused_naming_the_exclude_that_fixes_it(files):
+    path = write_cad_assembly(files["root"] / "shim.step",
+                              [("plate", box_mm((100, 100, 10)), None),
+                               ("shim", box_mm((0.05, 0.05, 0.05), (10, 10, 10)), None)])
+    assembly = read_cad_assembly(path=path, cache_dir=files["cache"])
+    assert [p.size for p in assembly.parts] == pytest.approx([0.1, 5e-5], rel=1e-9)
+    with pytest.raises(WorkcellError, match=r"part 'shim' of shim\.step is 0\.05 mm across, "
+                                            r"outside the 0\.1 mm to 50 m .* exclude: \[shim\]"):
+        select_parts(assembly)
+    assert [p.name for p in select_parts(assembly, exclude=["shim"])] == ["plate"]

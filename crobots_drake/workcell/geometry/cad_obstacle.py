@@ -141,10 +141,13 @@ def _decompose_parts(jobs, *, root, decompose, params, time_budget_s, label):
 
     def one(job):
         part, body = job
-        result = decompose_mesh(path=part.obj, scale=1.0, cache_dir=root, params=params,
-                                time_budget_s=time_budget_s, name=body,
-                                live_progress=workers == 1 and not progress.shown,
-                                visual_copy=False)
+        try:
+            result = decompose_mesh(path=part.obj, scale=1.0, cache_dir=root, params=params,
+                                    time_budget_s=time_budget_s, name=body,
+                                    live_progress=workers == 1 and not progress.shown,
+                                    visual_copy=False)
+        except WorkcellError as e:   # it names the cached OBJ: name the part too
+            raise WorkcellError(f"part {part.name!r}: {e}") from None
         return part.name, (result.pieces, result.report)
 
     out = {}

@@ -36,7 +36,7 @@ import numpy as np
 from crobots_drake.errors import WorkcellError
 from crobots_drake.fileio import atomic_write_text
 from crobots_drake.workcell.geometry.cache import _cache_root, _obj_text, _read_capped
-from crobots_drake.workcell.geometry.reading import _resolve_existing, _warn
+from crobots_drake.workcell.geometry.reading import PART_SIZE_LIMITS, _resolve_existing, _warn
 
 #: CAD exchange formats read through OpenCascade, by extension.
 CAD_EXTENSIONS = {".step": "STEP", ".stp": "STEP", ".iges": "IGES", ".igs": "IGES"}
@@ -47,7 +47,7 @@ TOLERANCE_LIMITS_MM = (1e-3, 100.0)
 #: Wall time (s) the reader may take on one file before it is stopped.
 READ_TIME_LIMIT_S = 1800.0
 #: Bump when the meaning of a cached assembly entry changes.
-_CAD_CACHE_VERSION = 1
+_CAD_CACHE_VERSION = 2
 #: OpenCascade's product name of a shape written without a name.
 _DEFAULT_PRODUCT = re.compile(r"^Open CASCADE (STEP|IGES) translator")
 
@@ -71,12 +71,15 @@ class CadPart:
         The cached OBJ of its triangles, vertex coordinates in m.
     triangles : int
         Triangles of the tessellation.
+    size : float
+        Its largest bounding-box side (m).
     """
 
     name: str
     color: tuple | None
     obj: Path
     triangles: int
+    size: float = float("nan")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -337,7 +340,8 @@ def _read_entry(entry, key):
         if manifest.get("key") != key:
             return None
         parts = [CadPart(name=d["name"], color=None if d["color"] is None else tuple(d["color"]),
-                         obj=entry / d["obj"], triangles=int(d["triangles"]))
+                         obj=entry / d["obj"], triangles=int(d["triangles"]),
+                         size=float(d["size_m"]))
                  for d in manifest["parts"]]
     except (OSError, ValueError, KeyError, TypeError):
         return None
@@ -410,7 +414,8 @@ def read_cad_assembly(*, path, tolerance_mm=DEFAULT_TOLERANCE_MM, cache_dir=None
             obj = f"part{k:04d}.obj"
             (tmp / obj).write_text(_obj_text(vertices, faces, digits=12))
             records.append({"name": name, "color": color, "obj": obj,
-                            "triangles": int(len(faces))})
+                            "triangles": int(len(faces)),
+                            "size_m": float(np.ptp(vertices, axis=0).max())})
         atomic_write_text(tmp / "manifest.json", json.dumps(
             {"key": key, "source": str(p), "format": fmt, "units": info.get("units", []),
              "tolerance_mm": tolerance_mm, "warnings": warnings, "parts": records},
@@ -464,8 +469,9 @@ def select_parts(assembly, *, parts=None, exclude=(), where=None):
     Raises
     ------
     WorkcellError
-        A name the file does not have (the message lists the known ones), or
-        nothing left to use.
+        A name the file does not have (the message lists the known ones);
+        nothing left to use; a chosen part smaller or larger than
+        :data:`~.reading.PART_SIZE_LIMITS` (a 0.05 mm shim: exclude it).
     """
     known = assembly.names
     known_set = set(known)
@@ -477,6 +483,15 @@ def select_parts(assembly, *, parts=None, exclude=(), where=None):
                                     f"its parts are: {_listing(known)}")
     keep = set(known if parts is None else parts) - set(exclude or ())
     chosen = [part for part in assembly.parts if part.name in keep]
+    lo, hi = PART_SIZE_LIMITS
+    for part in chosen:
+        if not (lo <= part.size <= hi):
+            loc = f"{where('exclude', None)}: " if where else ""
+            raise WorkcellError(
+                f"{loc}part {part.name!r} of {assembly.file.name} is "
+                f"{1e3 * part.size:.4g} mm across, outside the {1e3 * lo:g} mm to "
+                f"{hi:g} m of a part in a robot cell; leave it out with "
+                f"exclude: [{part.name}]")
     if not chosen:
         loc = f"{where('exclude', None)}: " if where else ""
         raise WorkcellError(f"{loc}no part of {assembly.file.name} is left to use")
