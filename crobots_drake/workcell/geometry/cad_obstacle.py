@@ -130,7 +130,7 @@ class _PartsProgress:
             self.bar = None
 
 
-def _decompose_parts(jobs, *, root, decompose, params, time_budget_s, label):
+def _decompose_parts(jobs, *, root, decompose, params, time_budget_s, label, source):
     """{part name: (pieces, MeshReport)} of [(part, body name)], side by side."""
     from crobots_drake.workcell.geometry.decompose import decompose_mesh
     if not decompose:
@@ -145,7 +145,7 @@ def _decompose_parts(jobs, *, root, decompose, params, time_budget_s, label):
             result = decompose_mesh(path=part.obj, scale=1.0, cache_dir=root, params=params,
                                     time_budget_s=time_budget_s, name=body,
                                     live_progress=workers == 1 and not progress.shown,
-                                    visual_copy=False)
+                                    visual_copy=False, source=source)
         except WorkcellError as e:   # it names the cached OBJ: name the part too
             raise WorkcellError(f"part {part.name!r}: {e}") from None
         return part.name, (result.pieces, result.report)
@@ -229,7 +229,8 @@ def register_cad_obstacle(*, plant, model_instance, name, X_WO, assembly, parts,
     missing = [(part, body_names[part.name]) for part in parts if part.name not in found]
     if missing:
         found.update(_decompose_parts(missing, root=root, decompose=decompose,
-                                      params=params, time_budget_s=budget, label=name))
+                                      params=params, time_budget_s=budget, label=name,
+                                      source=assembly.file.name))
         entries = {n: {"pieces": [_relative(p, root) for p in pieces],
                        "report": report.to_dict(), "label": body_names[n]}
                    for n, (pieces, report) in found.items()}

@@ -213,7 +213,7 @@ def _decompose(mesh, params, *, label, time_budget_s, progress):
 
 def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
                    time_budget_s=DEFAULT_TIME_BUDGET_S, name=None, live_progress=True,
-                   visual_copy=True):
+                   visual_copy=True, source=None):
     """Sound convex pieces of a mesh file, decomposed once and cached on disk.
 
     A convex mesh (see :func:`is_convex`) is its own single piece. Otherwise
@@ -255,6 +255,9 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
     visual_copy : bool
         Also cache the metre-scale OBJ copy of the mesh (False for a file
         that is one already, such as a STEP part's).
+    source : str or None
+        The file named in messages beside ``name`` (default: the mesh file's
+        name; a STEP part's: the STEP file's).
 
     Returns
     -------
@@ -277,7 +280,7 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
             f"got {time_budget_s!r}")
     scale = _check_scale(scale)
     p = _resolve_existing(path)
-    label = f"{name} ({p.name})" if name else p.name
+    label = f"{name} ({source or p.name})" if name else (source or p.name)
     root = _cache_root(cache_dir)
     key = _cache_key(p, scale, params, tol)
     entry = root / f"pieces-{key}"
