@@ -212,7 +212,8 @@ def _decompose(mesh, params, *, label, time_budget_s, progress):
 
 
 def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
-                   time_budget_s=DEFAULT_TIME_BUDGET_S, name=None):
+                   time_budget_s=DEFAULT_TIME_BUDGET_S, name=None, live_progress=True,
+                   visual_copy=True, source=None):
     """Sound convex pieces of a mesh file, decomposed once and cached on disk.
 
     A convex mesh (see :func:`is_convex`) is its own single piece. Otherwise
@@ -248,6 +249,15 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
         Wall-time budget (s) of the decomposition, refinements included.
     name : str or None
         The part's name in messages (default: the file name).
+    live_progress : bool
+        Show rich's live progress on a terminal (False: lines only, for
+        decompositions running side by side).
+    visual_copy : bool
+        Also cache the metre-scale OBJ copy of the mesh (False for a file
+        that is one already, such as a STEP part's).
+    source : str or None
+        The file named in messages beside ``name`` (default: the mesh file's
+        name; a STEP part's: the STEP file's).
 
     Returns
     -------
@@ -270,7 +280,7 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
             f"got {time_budget_s!r}")
     scale = _check_scale(scale)
     p = _resolve_existing(path)
-    label = f"{name} ({p.name})" if name else p.name
+    label = f"{name} ({source or p.name})" if name else (source or p.name)
     root = _cache_root(cache_dir)
     key = _cache_key(p, scale, params, tol)
     entry = root / f"pieces-{key}"
@@ -288,7 +298,7 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
                 _warn(message)
             return ConvexDecomposition(pieces=pieces, report=report)
 
-    _, load_warnings, mesh = _visual_obj(p, scale, root)
+    _, load_warnings, mesh = _visual_obj(p, scale, root) if visual_copy else (None, [], None)
     if mesh is None:
         mesh, load_warnings = _load(p, scale)
     for message in load_warnings:
@@ -303,7 +313,7 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
                     budget_exhausted=False)
         warnings = []
     else:
-        progress = _Progress(label, len(mesh.faces))
+        progress = _Progress(label, len(mesh.faces), live=live_progress)
         try:
             parts, info, warnings = _decompose(mesh, params, label=label,
                                                time_budget_s=time_budget_s,
