@@ -27,9 +27,10 @@ def _cmd_import(args):
 
 def register(sub):
     """Adds ``import`` to the ``crobots`` subcommands."""
-    p = sub.add_parser("import", help="read a controller program (ABB RAPID .mod, URScript "
-                       ".script) into a crobots program for a work cell")
-    p.add_argument("file", help="the controller program (.mod, .modx, .script, .urscript)")
+    p = sub.add_parser("import", help="read a controller program (ABB RAPID .mod, KUKA KRL "
+                       ".src, URScript .script) into a crobots program for a work cell")
+    p.add_argument("file", help="the controller program (.mod, .modx, .src with its .dat, "
+                   ".script, .urscript)")
     p.add_argument("--cell", required=True, metavar="WORKCELL",
                    help="the work cell (folder or workcell.yaml) whose robot runs it")
     p.add_argument("-o", "--output", required=True, metavar="PROGRAM",
