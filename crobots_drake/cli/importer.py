@@ -1,7 +1,7 @@
 """``crobots import FILE --cell WORKCELL -o program.yaml``: a controller program read in.
 
 The language comes from the file's suffix (:data:`crobots_drake.importers.IMPORTERS`:
-RAPID ``.mod``/``.modx``, URScript ``.script``/``.urscript``). The program is
+RAPID ``.mod``/``.modx``, KRL ``.src`` (+ ``.dat``), URScript ``.script``/``.urscript``). The program is
 written atomically; on bad input (exit 2, file:line and the construct)
 nothing is written and an existing output file is left as it was. Notes
 (zones and blends treated as stops, joint speeds read as a fraction of the
