@@ -11,7 +11,7 @@ import dataclasses
 import math
 import re
 
-from crobots_drake.errors import ProgramError
+from crobots_drake.importers.program_text import SourceText
 
 IDENT = r"[A-Za-z_$][A-Za-z0-9_$]*"
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
@@ -47,15 +47,8 @@ class KrlValue:
         return f"{self.file}:{self.line}"
 
 
-class KrlFile:
+class KrlFile(SourceText):
     """Lines of one KRL file: code and comment split, errors name file:line."""
-
-    def __init__(self, text, path):
-        self.path = str(path)
-        self.text = text
-
-    def fail(self, line, message):
-        raise ProgramError(f"{self.path}:{line}: {message}")
 
     def lines(self):
         """(line number, code, comment) of each line with code, ``&`` headers skipped."""

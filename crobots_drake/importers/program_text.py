@@ -10,6 +10,20 @@ it came from; this module prints them as a program crobots reads back
 import dataclasses
 import json
 
+from crobots_drake.errors import ProgramError
+
+
+class SourceText:
+    """A controller file's text and path; :meth:`fail` is the importers' one
+    way to refuse it (exit 2, ``file:line: message``)."""
+
+    def __init__(self, text, path):
+        self.path = str(path)
+        self.text = text
+
+    def fail(self, line, message):
+        raise ProgramError(f"{self.path}:{line}: {message}")
+
 
 @dataclasses.dataclass
 class ImportedPoint:
@@ -78,4 +92,5 @@ def program_text(program):
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["ImportedInstruction", "ImportedPoint", "ImportedProgram", "program_text"]
+__all__ = ["ImportedInstruction", "ImportedPoint", "ImportedProgram", "SourceText",
+           "program_text"]

@@ -51,7 +51,7 @@ import re
 
 import numpy as np
 
-from crobots_drake.errors import ProgramError
+from crobots_drake.importers.program_text import SourceText
 
 #: Predefined speeddata: v_tcp in mm/s (ABB's table; vmax taken as v7000's).
 STANDARD_SPEEDS_MM_S = {f"v{v}": float(v) for v in (
@@ -122,15 +122,8 @@ class RapidModule:
     loads: dict = dataclasses.field(default_factory=dict)   # key -> RapidTarget (loaddata)
 
 
-class _Reader:
+class _Reader(SourceText):
     """Splits a module into statements and parses them; errors name file:line."""
-
-    def __init__(self, text, path):
-        self.path = str(path)
-        self.text = text
-
-    def fail(self, line, message):
-        raise ProgramError(f"{self.path}:{line}: {message}")
 
     # -- statements ------------------------------------------------------
     def statements(self):

@@ -50,7 +50,7 @@ import dataclasses
 import math
 import re
 
-from crobots_drake.errors import ProgramError
+from crobots_drake.importers.program_text import SourceText
 
 #: URScript's defaults (the manual's signatures).
 MOVE_DEFAULTS = {"movej": {"a": 1.4, "v": 1.05, "t": 0.0, "r": 0.0},
@@ -120,13 +120,8 @@ class _Statement:
     label: str = ""    # the point named by a crobots export comment just above
 
 
-class _Reader:
-    def __init__(self, text, path):
-        self.path = str(path)
-        self.text = text
-
-    def fail(self, line, message):
-        raise ProgramError(f"{self.path}:{line}: {message}")
+class _Reader(SourceText):
+    """Splits a script into statements and parses them; errors name file:line."""
 
     def statements(self):
         """Statements (continued while brackets are open), comments removed."""
