@@ -144,3 +144,26 @@ def test_the_exported_file_checks_directly_with_the_same_verdict(trip):
     proc = crobots("check", scene.workcell.folder, exported)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "OK:" in proc.stdout
+
+
+def test_a_movel_without_tcp_speed_is_said_to_run_faster_on_the_controller(tmp_path):
+    """kr6_r700_pick's movels have speed fractions only: the KRL export writes
+    their verified peak TCP speed as $VEL.CP and says so; read back, the
+    program's cycle is indeed shorter (the controller cruises at the peak)."""
+    out = tmp_path / "pick.src"
+    proc = crobots("export", WORKCELLS / "kr6_r700_pick", "--format", "krl", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    assert "movel without tcp_speed_mm_s (3: movel at_pick;" in proc.stderr
+    original = crobots("check", WORKCELLS / "kr6_r700_pick")
+    back = crobots("check", WORKCELLS / "kr6_r700_pick", out)
+
+    def cycle_time(proc):
+        return float(re.search(r"cycle ([0-9.]+) s", proc.stdout).group(1))
+    assert cycle_time(back) < cycle_time(original)
+
+
+def test_every_movel_with_a_tcp_speed_gets_no_such_note(tmp_path, trip):
+    language, scene, _, _, _ = trip
+    proc = crobots("export", scene.workcell.folder, "--format", language,
+                   "-o", tmp_path / f"again{LANGUAGES[language][0]}")
+    assert proc.returncode == 0 and "tcp_speed_mm_s" not in proc.stderr, proc.stderr

@@ -70,6 +70,9 @@ def _cmd_export(args):
     if not report.ok:
         sys.stderr.write(f"crobots: warning: FORCED export of an unverified program: "
                          f"{report.summary_line()}\n")
+    from crobots_drake.pipeline.export import speed_notes
+    for note in speed_notes(session, planned.cycle, args.format):
+        sys.stderr.write(f"crobots: note: {note}\n")
     for p in paths:
         print(f"wrote {p}")
     return EXIT_OK

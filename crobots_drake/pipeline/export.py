@@ -94,5 +94,32 @@ def export_checked(session, planned, report, *, format, path, units="m,rad",
                   force=force)
 
 
-__all__ = ["DXF_SAMPLE_PERIOD", "export_checked", "simulated_path_of",
+#: Formats whose straight lines run at a controller TCP speed.
+CONTROLLER_FORMATS = ("rapid", "krl", "urscript")
+
+
+def speed_notes(session, cycle, format):
+    """Lines for stderr: the moves a controller file runs faster than verified.
+
+    A ``movel`` timed only by a fraction of the joint limits (no
+    ``tcp_speed_mm_s``) is written with its verified *peak* TCP speed as the
+    controller's line speed (RAPID v_tcp, KRL $VEL.CP, URScript v), which
+    the controller holds along the whole line: its cycle is shorter than
+    the verified one. Giving the movel ``tcp_speed_mm_s`` makes both the same.
+    """
+    if format not in CONTROLLER_FORMATS or not session.scene.kinematics.has_orientation:
+        return []
+    lines = [seg.instruction.label for seg in cycle.segments
+             if seg.instruction.kind == "movel" and seg.instruction.tcp_speed is None
+             and seg.path is not None]
+    if not lines:
+        return []
+    return [f"{format}: movel without tcp_speed_mm_s ({'; '.join(lines)}) written at its "
+            "verified peak TCP speed, which the controller holds along the line: the "
+            "controller's cycle is shorter than the verified one; give each movel "
+            "tcp_speed_mm_s to make them the same"]
+
+
+__all__ = ["CONTROLLER_FORMATS", "DXF_SAMPLE_PERIOD", "export_checked", "simulated_path_of",
+           "speed_notes",
            "validate_export_options"]
