@@ -23,6 +23,7 @@ References, independent of the importer:
 """
 
 import math
+import re
 import shutil
 
 import numpy as np
@@ -616,3 +617,22 @@ def test_tool_change_and_payload_check_in_pick_place_io(tmp_path):
         {"tool": "gripper"}, {"payload": "part"}, {"payload": "none"}]
     check = crobots("check", cell, out)
     assert check.returncode == 0, check.stdout + check.stderr
+
+
+def test_a_dat_or_a_src_without_its_dat_is_told_what_to_give(tmp_path):
+    """`crobots import x.dat` names the .src to import; a crobots .src whose .dat
+    was not copied along names the missing .dat (not a generic IF refusal)."""
+    out = tmp_path / "x.yaml"
+    exported = tmp_path / "pick.src"
+    proc = crobots("export", WORKCELLS / "kr6_r700_pick", "--format", "krl", "-o", exported)
+    assert proc.returncode == 0, proc.stderr
+    err = assert_one_line_error(crobots("import", tmp_path / "pick.dat", "--cell",
+                                        WORKCELLS / "kr6_r700_pick", "-o", out))
+    assert "pick.dat: a KRL .dat holds the data of its .src: import pick.src" in err
+    (tmp_path / "pick.dat").unlink()
+    err = assert_one_line_error(crobots("import", exported, "--cell",
+                                        WORKCELLS / "kr6_r700_pick", "-o", out))
+    assert re.search(r"pick\.src:\d+: IF NOT CRB_[0-9a-f]+: the pair check of crobots' "
+                     r"export, whose tag is in the \.dat of this \.src; that \.dat is not "
+                     r"beside it", err), err
+    assert not out.exists()

@@ -68,6 +68,9 @@ def import_program(*, path, workcell):
 def _read(path, cell):
     from crobots_drake.fileio import read_capped
     reader = IMPORTERS.get(path.suffix.lower())
+    if reader is None and path.suffix.lower() == ".dat":
+        raise ProgramError(f"{path}: a KRL .dat holds the data of its .src: import "
+                           f"{path.with_suffix('.src').name}, which reads the .dat beside it")
     if reader is None:
         raise ProgramError(f"{path}: unknown program language {path.suffix!r}; "
                            f"import reads {', '.join(sorted(IMPORTERS))}")

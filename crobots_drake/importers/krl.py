@@ -220,6 +220,10 @@ class _Body:
                 self.pair = "halt"
                 self.note("pair", tag.name, line)
                 return
+            if m and tag is None and m.group(1).upper().startswith("CRB_"):
+                self.fail(line, f"IF NOT {m.group(1)}: the pair check of crobots' export, "
+                          f"whose tag is in the .dat of this .src; that .dat is not beside "
+                          f"it (or is another export's): copy both files of the pair")
             self.fail(line, "IF: control flow is not read (only crobots' pair check IF NOT "
                       "<BOOL TRUE in the .dat> THEN HALT ENDIF)")
         if word in CONTROL_WORDS or word == "GLOBAL":
