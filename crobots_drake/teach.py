@@ -94,6 +94,10 @@ class TeachSession:
     def checker(self):
         return self.session.checker
 
+    def checker_for(self, tool, payload):
+        """The checker of a load scene (:meth:`pipeline.Session.checker_for`)."""
+        return self.session.checker_for(tool, payload)
+
     @property
     def program_path(self):
         """The program.yaml or teach file (.txt) being taught."""
@@ -204,13 +208,16 @@ def _xyz(p):
     return ", ".join(f"{v:.4g}" for v in p)
 
 
-def check_pose(*, session, q, name="point"):
+def check_pose(*, session, q, name="point", load=None):
     """Checks joint values for recording: within limits, not singular, no collision.
 
     Parameters
     ----------
     q : array_like, shape (dof,)
         Joint values (rad / m), plant order.
+    load : (scene, checker), optional
+        The load scene and its checker (:func:`end_load`); default the
+        session's (the robot's own tool, no payload).
 
     Returns
     -------
@@ -223,7 +230,7 @@ def check_pose(*, session, q, name="point"):
         PoseCollisionError (a PointRefusedError) when the clearance is below
         the cell's tolerance.
     """
-    scene = session.scene
+    scene, checker = load if load is not None else (session.scene, session.checker)
     robot = scene.robot
     q = np.asarray(q, dtype=float)
     conv = getattr(robot, "convention", None)
@@ -248,7 +255,7 @@ def check_pose(*, session, q, name="point"):
         raise PointRefusedError(
             f"point {name!r} ({_xyz(p)}) m is at a singularity ({', '.join(singular)}) "
             f"of the {scene.kinematics.configuration} robot")
-    c = session.checker.clearance(q)
+    c = checker.clearance(q)
     bodies = (c.body_a, c.body_b) if c.body_a else ()
     if c.distance < session.clearance_tolerance:
         raise PoseCollisionError(
@@ -259,20 +266,38 @@ def check_pose(*, session, q, name="point"):
     return c.distance, bodies
 
 
-def last_pose(*, session, text=None):
-    """Joint values (dof,) where the program ends (home if it does not resolve)."""
+def _resolved_end(session, text):
+    """(joint values (dof,), tool, payload) where the program ends: home, the
+    robot's own tool and no payload if it does not resolve."""
     from crobots_drake.program import resolve_program
-    text = session.text if text is None else text
+    from crobots_drake.workcell.equipment import DEFAULT_TOOL
     scene = session.scene
     if text is None:
-        return scene.q_home.copy()
+        return scene.q_home.copy(), DEFAULT_TOOL, None
     try:
         program = resolve_program(
             program=load_program_text(text, path=session.program_path), scene=scene)
     except CrobotsError:
-        return scene.q_home.copy()
+        return scene.q_home.copy(), DEFAULT_TOOL, None
     qs = [i.q for i in program.instructions if i.q is not None]
-    return (qs[-1] if qs else scene.q_home).copy()
+    last = program.instructions[-1] if program.instructions else None
+    tool, payload = (last.tool, last.payload) if last is not None else (DEFAULT_TOOL, None)
+    return (qs[-1] if qs else scene.q_home).copy(), tool, payload
+
+
+def last_pose(*, session, text=None):
+    """Joint values (dof,) where the program ends (home if it does not resolve)."""
+    return _resolved_end(session, session.text if text is None else text)[0]
+
+
+def end_load(*, session, text=None):
+    """(scene, checker) of the tool and payload active where the program ends:
+    a point appended there is solved for that tool's TCP and checked with
+    that payload (the session's own scene when the program does not resolve)."""
+    from crobots_drake.workcell.loads import scene_for_load
+    _, tool, payload = _resolved_end(session, session.text if text is None else text)
+    scene = scene_for_load(session.scene, tool=tool, payload=payload)
+    return scene, session.checker_for(tool, payload)
 
 
 def _check_name(name, existing, positions):
@@ -330,8 +355,10 @@ def teach_point(*, session, p_WTcp=None, R_WTcp=None, q=None, name=None, branch=
         The point is refused (out of range, singular, in collision).
     """
     from crobots_drake.program import solve_point
-    scene = session.scene
     text = session.text if text is None else text
+    # Solved for the tool active where the point is appended, checked with its payload.
+    load = end_load(session=session, text=text)
+    scene = load[0]
     if (p_WTcp is None) == (q is None):
         raise ProgramError("give exactly one of a TCP point and joint values")
     if move not in MOVES:
@@ -407,7 +434,7 @@ def teach_point(*, session, p_WTcp=None, R_WTcp=None, q=None, name=None, branch=
                 f"({', '.join(scene.robot.joint_names)}), got {list(q)}")
         if branch is not None:
             raise ProgramError("joint values set the IK branch; do not give --branch")
-    distance, bodies = check_pose(session=session, q=q, name=name)
+    distance, bodies = check_pose(session=session, q=q, name=name, load=load)
     if p_WTcp is None:
         from crobots_drake.program import tcp_rotation_W
         p_WTcp = scene.p_WTcp(q)
