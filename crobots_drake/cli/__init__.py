@@ -26,7 +26,7 @@ import warnings
 
 import numpy as np
 
-from crobots_drake.cli import cell, importer, robot, robot_info, teach
+from crobots_drake.cli import cell, importer, robot, robot_info, sweep, teach
 from crobots_drake.cli.common import Parser
 from crobots_drake.errors import (
     EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERNAL, EXIT_OK, CrobotsError)
@@ -44,6 +44,7 @@ def build_parser():
     cell.register(sub)     # check, show, run, simulate, verify, export
     teach.register(sub)    # teach, home
     importer.register(sub)   # import
+    sweep.register(sub)    # sweep
     return parser
 
 
