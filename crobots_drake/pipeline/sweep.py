@@ -239,6 +239,10 @@ def _finite(x):
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+#: How simulate names the gain flags in a message (replaced by the case's values).
+_FLAG_PREFIX = "--wn/--kp/--kv/--ki ("
+
+
 def _controller(session, values):
     """(config, overridden) with the case's wn / ki, or (None, ()) for the cell's."""
     from crobots_drake.pipeline.simulate import controller_config
@@ -286,7 +290,11 @@ def run_case(*, workcell, program=None, values):
             if config is not None:
                 resolve_controller(session=session, config=config, overridden=overridden)
         except ConfigError as e:   # e.g. a loop the stability check refuses
-            row.update(verdict="unsafe", reason=_line(f"controller: {e}"))
+            text = str(e)
+            if text.startswith(_FLAG_PREFIX):   # the flags are the sweep's values here
+                text = text.split("): ", 1)[-1]
+            gains = ", ".join(f"{k}={values[k]:g}" for k in ("wn", "ki") if k in values)
+            row.update(verdict="unsafe", reason=_line(f"controller at {gains}: {text}"))
             return row
         timed, checked = _planned(key, session, program_resolved,
                                   float(values.get("speed", 1.0)),
@@ -351,11 +359,8 @@ def _task(args):
 
 def ray_available():
     """True when ``import ray`` works."""
-    try:
-        import ray  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    import importlib.util
+    return importlib.util.find_spec("ray") is not None
 
 
 def _run_pool(jobs, workers):

@@ -98,9 +98,9 @@ def verdict_png(rows, parameters):
     for k in range(len(panels), nrows * ncols):
         axes[k // ncols][k % ncols].axis("off")
     fig.legend(handles=[Patch(color=c, label=v) for v, c in VERDICT_COLOURS.items()],
-               loc="upper right", fontsize=8)
+               loc="lower center", ncol=len(VERDICT_COLOURS), fontsize=8)
     fig.suptitle("crobots sweep: verdict (label: cycle time)", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 0.9, 0.95))
+    fig.tight_layout(rect=(0, 0.07, 1, 0.94))
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
