@@ -19,6 +19,7 @@ References:
 import csv
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -282,3 +283,40 @@ def test_local_ray_equals_the_pool(cell, swept):
                 assert pool_row[k] == v, (k, row, pool_row)
     assert np.array([r["verdict"] for r in result.rows]).tolist() == [
         "safe", "safe", "unsafe", "unsafe"]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not ray_available(), reason="ray is not installed "
+                    "(pip install 'crobots_drake[ray]')")
+def test_verify_all_on_ray_equals_the_pool(cell, tmp_path):
+    from crobots_drake.pipeline.verify import verify_all
+    folder = tmp_path / "cells"
+    for name, program in (("a", PROGRAM), ("b", PROGRAM.replace("0.80]", "0.75]"))):
+        (folder / name).mkdir(parents=True)
+        (folder / name / "workcell.yaml").write_text(CELL.replace("sweep_test", name))
+        (folder / name / "program.yaml").write_text(program)
+    pool = verify_all(folder=folder, out=tmp_path / "pool", workers=2)
+    ray = verify_all(folder=folder, out=tmp_path / "ray", workers=2, backend="ray")
+    assert [(Path(c).name, s, line) for c, s, line in ray] == [
+        (Path(c).name, s, line) for c, s, line in pool]
+    assert [s for _, s, _ in ray] == [0, 0]
+    for name in ("a", "b"):
+        p = json.loads((tmp_path / "pool" / name / "summary.json").read_text())
+        r = json.loads((tmp_path / "ray" / name / "summary.json").read_text())
+        assert r["cycle_time"] == p["cycle_time"]
+        assert r["min_clearance"] == p["min_clearance"]
+
+
+def test_error_rows_exit_2_unless_a_case_is_unsafe(tmp_path, capsys):
+    from crobots_drake.cli import main
+    d = tmp_path / "cell"
+    d.mkdir()
+    (d / "workcell.yaml").write_text(CELL)
+    (d / "program.yaml").write_text(PROGRAM.replace("0.80]", "0.95]"))  # z out of range
+    out = tmp_path / "out"
+    assert main(["sweep", str(d), "--over", "speed=0.5,1", "--out", str(out),
+                 "--backend", "pool", "--jobs", "1"]) == 2
+    doc = json.loads((out / "sweep.json").read_text())
+    assert [r["verdict"] for r in doc] == ["error", "error"]
+    assert all("outside the working range" in r["reason"] for r in doc)
+    assert "2 error" in capsys.readouterr().out

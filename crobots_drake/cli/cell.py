@@ -162,7 +162,8 @@ def _cmd_verify(args):
     if args.all is not None:
         if args.workcell is not None:
             raise usage_error("give --all FOLDER or WORKCELL, not both")
-        rows = verify_all(folder=args.all, out=args.out, workers=args.jobs)
+        rows = verify_all(folder=args.all, out=args.out, workers=args.jobs,
+                          backend=args.backend, address=args.address)
         width = max(len(str(r[0])) for r in rows)
         for cell, status, line in rows:
             print(f"{str(cell):{width}s}  exit {status}  {line}")
@@ -226,6 +227,11 @@ def register(sub):
                    help="verify every cell in FOLDER, one line per cell")
     p.add_argument("--jobs", type=positive_int, default=2,
                    help="worker processes for --all (default 2)")
+    p.add_argument("--backend", choices=("pool", "ray"), default=None,
+                   help="--all on a process pool (default) or on Ray "
+                        "(pip install 'crobots_drake[ray]')")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="--all on an existing Ray cluster: auto, or ray://HOST:10001")
     p.set_defaults(func=_cmd_verify)
 
     from crobots_drake.export import FORMATS

@@ -369,9 +369,7 @@ def _run_pool(jobs, workers):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
     context = multiprocessing.get_context("spawn")
-    # Cases of one payload are contiguous (the first parameter varies
-    # slowest), so chunks keep each worker on few scenes.
-    chunk = max(1, len(jobs) // (4 * workers))
+    chunk = _chunk_size(jobs, workers)
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)),
                              mp_context=context) as pool:
         return list(pool.map(_task, jobs, chunksize=chunk))
@@ -388,21 +386,48 @@ def _ray_init(address, workers):
     if address:
         ray.init(address=address, log_to_driver=False)
     else:
+        # The workers import crobots_drake as this process does (a source
+        # tree on PYTHONPATH is passed on).
+        path = os.environ.get("PYTHONPATH")
         ray.init(num_cpus=workers, include_dashboard=False, dashboard_host="127.0.0.1",
                  _node_ip_address="127.0.0.1", log_to_driver=False,
-                 runtime_env={"env_vars": {"PYTHONPATH": os.environ.get("PYTHONPATH", "")}})
+                 runtime_env={"env_vars": {"PYTHONPATH": path}} if path else None)
     return True
 
 
-def _run_ray(jobs, workers, address):
+def run_on_ray(function, jobs, *, workers=2, address=None):
+    """``[function(j) for j in jobs]`` as Ray tasks (one CPU each), in order.
+
+    Connects to ``address`` or starts a local Ray of ``workers`` CPUs (no
+    dashboard, 127.0.0.1) that is shut down at the end. ``function`` must be
+    importable by the workers (a module-level function).
+    """
     import ray
     started = _ray_init(address, workers)
     try:
-        task = ray.remote(num_cpus=1)(_task)
+        task = ray.remote(num_cpus=1)(function)
         return ray.get([task.remote(j) for j in jobs])
     finally:
         if started:
             ray.shutdown()
+
+
+def _chunk_task(jobs):
+    """A worker's job: a run of consecutive cases (one or few payloads)."""
+    return [_task(j) for j in jobs]
+
+
+def _chunk_size(jobs, workers):
+    # Cases of one payload are contiguous (the first parameter varies
+    # slowest), so chunks keep each worker on few scenes and plans.
+    return max(1, len(jobs) // (4 * workers))
+
+
+def _run_ray(jobs, workers, address):
+    n = _chunk_size(jobs, workers)
+    chunks = [jobs[k:k + n] for k in range(0, len(jobs), n)]
+    return [row for rows in run_on_ray(_chunk_task, chunks, workers=workers,
+                                       address=address) for row in rows]
 
 
 def choose_backend(backend=None, address=None):
@@ -440,8 +465,12 @@ class SweepResult:
 
     @property
     def exit_status(self):
-        """0 when every case is safe, else 1."""
-        return 0 if all(r["verdict"] == "safe" for r in self.rows) else 1
+        """0 when every case is safe, 1 when any is unsafe, else 2 (a case's
+        input refused: an ``error`` row, and none unsafe)."""
+        verdicts = {r["verdict"] for r in self.rows}
+        if "unsafe" in verdicts:
+            return 1
+        return 2 if "error" in verdicts else 0
 
 
 def run_sweep(*, workcell, program=None, over, workers=2, backend=None, address=None):
@@ -496,5 +525,5 @@ def run_sweep(*, workcell, program=None, over, workers=2, backend=None, address=
 
 
 __all__ = ["PARAMETERS", "RESULT_COLUMNS", "parse_parameter", "parse_over", "grid",
-           "run_case", "run_sweep", "choose_backend", "ray_available", "SweepResult",
+           "run_case", "run_sweep", "run_on_ray", "choose_backend", "ray_available", "SweepResult",
            "clear_worker_cache"]

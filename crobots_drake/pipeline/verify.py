@@ -396,11 +396,17 @@ def _verify_one(args):
         return workcell, 2, f"BAD INPUT: {e}"
 
 
-def verify_all(*, folder, out=None, workers=2):
+def verify_all(*, folder, out=None, workers=2, backend=None, address=None):
     """Verifies every cell (sub-folder with a workcell.yaml) of ``folder``.
+
+    ``backend="ray"`` (or an ``address`` of a Ray cluster) runs the cells as
+    Ray tasks (:func:`crobots_drake.pipeline.sweep.run_on_ray`); default
+    (None, no address) a process pool of ``workers``.
 
     Returns a list of (workcell, exit_status, one-line summary), in order.
     """
+    from crobots_drake.pipeline.sweep import choose_backend
+    backend = choose_backend(backend or ("ray" if address else "pool"), address)
     from concurrent.futures import ProcessPoolExecutor
     folder = Path(folder)
     if not folder.is_dir():
@@ -412,6 +418,10 @@ def verify_all(*, folder, out=None, workers=2):
         raise WorkcellError(f"{folder}: no work cells (sub-folders with a workcell.yaml)")
     out = Path(out) if out is not None else DEFAULT_OUT
     jobs = [(str(c), str(out / c.name)) for c in cells]
+    if backend == "ray":
+        from crobots_drake.pipeline.sweep import run_on_ray
+        jobs = [(c, str(Path(o).resolve())) for c, o in jobs]
+        return run_on_ray(_verify_one, jobs, workers=workers, address=address)
     if workers <= 1 or len(jobs) == 1:
         return [_verify_one(j) for j in jobs]
     import multiprocessing
