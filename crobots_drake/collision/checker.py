@@ -21,6 +21,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.trajectories import PiecewisePolynomial
 
+from crobots_drake.collision import culling
 from crobots_drake.collision.bounds import trajectory_speed_bounds
 from crobots_drake.collision.reach import (
     KinematicTree,
@@ -117,6 +118,7 @@ class CertifiedChecker:
         penetration_accuracy=0.1,
         readout_queries=1000,
         penetration_queries=50,
+        cull_distance=None,
     ):
         if not (math.isfinite(clearance_tolerance) and clearance_tolerance >= 0):
             raise ConfigError(f"clearance_tolerance={clearance_tolerance!r} must be finite and >= 0 (m)")
@@ -151,6 +153,11 @@ class CertifiedChecker:
         self._penetration_accuracy = float(penetration_accuracy)
         self._readout_queries = int(readout_queries)
         self._penetration_queries = int(penetration_queries)
+        if cull_distance is None:
+            cull_distance = culling.DEFAULT_CULL_DISTANCE
+        if not (cull_distance >= 0 and math.isfinite(cull_distance)):
+            raise ConfigError(f"cull_distance={cull_distance!r} must be finite and >= 0 (m)")
+        self._cull_distance = max(float(cull_distance), self._influence)
 
         self._reach = compute_joint_reach(
             plant=plant, scene_graph=scene_graph, model_instance=robot_model_instance
@@ -162,15 +169,24 @@ class CertifiedChecker:
         # The private scene the queries run on (its contexts are this
         # checker's scratch).
         tree = KinematicTree(plant, scene_graph.model_inspector())
-        scene = self._scene = build_reduced_scene(plant=plant, scene_graph=scene_graph, diagram=diagram,
-                                                  robot_model_instance=robot_model_instance, tree=tree,
-                                                  robot_joints=joints)
+
+        def build(cull):
+            return build_reduced_scene(plant=plant, scene_graph=scene_graph, diagram=diagram,
+                                       robot_model_instance=robot_model_instance, tree=tree,
+                                       robot_joints=joints, cull_distance=cull)
+
+        scene = self._scene = build(self._cull_distance if culling.CULLING else None)
+        # The whole scene, for a query the culled one cannot answer (built
+        # on first need, :meth:`_whole`).
+        self._build_whole = (lambda: build(None)) if scene.culled else None
+        self._whole = None
+        self.num_whole_queries = 0
         self._ignored = set()
         for a, b in ignored_body_pairs:
             self._ignored.add((a, b))
             self._ignored.add((b, a))
         self._robot_geometry = scene.robot_geometry
-        self._names = scene.names
+        self._names = dict(scene.names)  # grows with the whole scene's own geometry
         self._q_full = np.zeros(scene.plant.num_positions())
         self.num_queries = 0
         # Keyed by GeometryId.get_value(): hashing pybind ids is slow in the
@@ -203,6 +219,18 @@ class CertifiedChecker:
         return self._tol
 
     @property
+    def cull_distance(self):
+        """Distance (m) within which cell geometry is kept in the checker's scene
+        (:mod:`~crobots_drake.collision.culling`)."""
+        return self._cull_distance
+
+    @property
+    def obstacles_considered(self):
+        """(cell obstacles in the checker's scene, cell obstacles), a pair of int:
+        the others can never come within :attr:`cull_distance` of the robot."""
+        return self._scene.considered
+
+    @property
     def influence_distance(self):
         """``max_distance`` (m) of the sweep's queries."""
         return self._influence
@@ -232,14 +260,56 @@ class CertifiedChecker:
         pair always has one key).
         """
         self.num_queries += 1
-        scene = self._scene
+        if self._build_whole is not None and max_distance > self._cull_distance:
+            # The culled scene lacks pairs farther than the cull distance.
+            if pairs_out is None:
+                found = self._query_pairs(self._pairs(self._scene, q, max_distance), None, None)
+                if found[0] <= self._cull_distance:
+                    return found  # every pair left out is farther
+            self.num_whole_queries += 1
+            whole, ids = self._whole_scene()
+            return self._query_pairs(self._pairs(whole, q, max_distance), pairs_out, ids)
+        return self._query_pairs(self._pairs(self._scene, q, max_distance), pairs_out, None)
+
+    def _pairs(self, scene, q, max_distance):
+        """Drake's signed distance pairs of configuration q in ``scene`` within ``max_distance`` (m)."""
         self._q_full[scene.q_index] = q
         scene.plant.SetPositions(scene.plant_context, self._q_full)
         query = scene.query_port.Eval(scene.sg_context)
         try:
-            pairs = query.ComputeSignedDistancePairwiseClosestPoints(max_distance)
+            return query.ComputeSignedDistancePairwiseClosestPoints(max_distance)
         except RuntimeError as exc:  # unsupported shape pair, from Drake
             raise WorkcellError(f"signed distance query failed: {exc}") from None
+
+    def _whole_scene(self):
+        """(the whole ReducedScene, {its GeometryId: the culled scene's one}), built once.
+
+        The ids of the geometry both scenes hold are translated to the culled
+        scene's, so per-pair keys (and the search's rates) stay the same; the
+        cell geometry only the whole scene holds keeps its own (GeometryIds
+        are unique across SceneGraphs), with its name and symmetry."""
+        if self._whole is None:
+            whole = self._build_whole()
+            culled_of_user = {u: g for g, u in self._scene.user_ids.items()}
+            ids, dropped = {}, set()
+            for g, u in whole.user_ids.items():
+                mine = culled_of_user.get(u)
+                if mine is not None:
+                    ids[g] = mine
+                else:
+                    self._names[g] = whole.names[g]
+                    self._gid[g.get_value()] = g
+                    dropped.add(g.get_value())
+            extra = symmetric_about_fixed_axes(
+                plant=whole.plant, context=whole.plant_context, query=whole.query_port.Eval(whole.sg_context),
+                joints=whole.joints, moving={g.get_value() for g in whole.robot_geometry})
+            self._pair_rates.symmetric.update({k: v for k, v in extra.items() if k in dropped})
+            self._whole = (whole, ids)
+        return self._whole
+
+    def _query_pairs(self, pairs, pairs_out, ids):
+        """The minimum of :meth:`_query` over Drake's ``pairs``; ``ids`` translates
+        the whole scene's GeometryIds (None: the culled scene's own)."""
         robot = self._robot_geometry
         best, best_a, best_b = math.inf, None, None
         for pair in pairs:
@@ -247,6 +317,8 @@ class CertifiedChecker:
             if d >= best and pairs_out is None:
                 continue
             a, b = pair.id_A, pair.id_B
+            if ids is not None:
+                a, b = ids.get(a, a), ids.get(b, b)
             a_in, b_in = a in robot, b in robot
             if not (a_in or b_in):
                 continue

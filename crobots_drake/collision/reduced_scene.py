@@ -9,7 +9,9 @@ default context, so a query only moves the robot's geometry (measured:
 ~35-55 us instead of ~80-230 us per query with 100 boxes). Collision filters
 are copied pair by pair (robot-robot and robot-other) from the user's
 SceneGraph, so exactly the same pairs are checked. Model instances other than
-the robot are frozen at their default positions.
+the robot are frozen at their default positions. With a ``cull_distance``,
+only the cell geometry that can come within it of the robot is copied
+(:mod:`~crobots_drake.collision.culling` says why the rest cannot matter).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import FixedOffsetFrame, PrismaticJoint, RevoluteJoint, SpatialInertia, WeldJoint
 from pydrake.systems.framework import DiagramBuilder
 
+from crobots_drake.collision.culling import geometry_boxes, near_robot, robot_balls
 from crobots_drake.collision.reach import joint_frames
 from crobots_drake.errors import WorkcellError
 
@@ -61,6 +64,14 @@ class ReducedScene:
         or for geometry on the world body its own name.
     joints : list of Joint, length dof
         The private plant's robot joints in the user's position order.
+    user_ids : dict
+        {private GeometryId: the user's GeometryId}, every copied geometry.
+    considered : tuple of (int, int)
+        (cell obstacles copied, cell obstacles in the user's scene), an
+        obstacle being a name of :attr:`names` (a body, or a geometry on
+        the world body): a mesh's convex pieces are one obstacle.
+    culled : bool
+        Whether some cell geometry was left out (``cull_distance``).
     """
 
     diagram: object
@@ -73,9 +84,13 @@ class ReducedScene:
     robot_geometry: dict
     names: dict
     joints: list
+    user_ids: dict = dataclasses.field(default_factory=dict)
+    considered: tuple = (0, 0)
+    culled: bool = False
 
 
-def build_reduced_scene(*, plant, scene_graph, diagram, robot_model_instance, tree, robot_joints):
+def build_reduced_scene(*, plant, scene_graph, diagram, robot_model_instance, tree, robot_joints,
+                        cull_distance=None):
     """The private scene of one robot in the user's plant.
 
     Parameters
@@ -94,6 +109,11 @@ def build_reduced_scene(*, plant, scene_graph, diagram, robot_model_instance, tr
         Of ``plant``.
     robot_joints : list of Joint, length dof
         The robot's joints in position order (:func:`~crobots_drake.collision.reach.robot_joints`).
+    cull_distance : float or None
+        Leave out the cell geometry that cannot come within this distance
+        (m) of the robot in any configuration
+        (:func:`~crobots_drake.collision.culling.near_robot`); None: copy
+        the whole cell.
 
     Returns
     -------
@@ -136,11 +156,23 @@ def build_reduced_scene(*, plant, scene_graph, diagram, robot_model_instance, tr
             sg_context, plant.get_geometry_pose_output_port().Eval(plant_context)
         )
         query0 = scene_graph.get_query_output_port().Eval(sg_context)
-    return _copy(plant=plant, inspector=inspector, plant_context=plant_context, query0=query0, tree=tree,
-                 robot_bodies=robot_bodies, robot_joints=robot_joints, robot_geometry=robot_geometry, names=names)
+    others = [g for g in inspector.GetAllGeometryIds(Role.kProximity)
+              if g not in robot_geometry and not inspector.IsDeformableGeometry(g)]
+    total = len({names[g] for g in others})
+    culled = False
+    if cull_distance is not None and others:
+        centres, radii = robot_balls(plant=plant, plant_context=plant_context, tree=tree,
+                                     robot_joints=robot_joints, robot_bodies=robot_bodies)
+        lo, hi = geometry_boxes(inspector=inspector, query=query0, geometry_ids=others)
+        keep = near_robot(lo=lo, hi=hi, centres=centres, radii=radii, cull_distance=float(cull_distance))
+        culled = not keep.all()
+        others = [g for g, k in zip(others, keep) if k]
+    scene = _copy(plant=plant, inspector=inspector, plant_context=plant_context, query0=query0, tree=tree,
+                  robot_bodies=robot_bodies, robot_joints=robot_joints, others=others, names=names)
+    return dataclasses.replace(scene, considered=(len({names[g] for g in others}), total), culled=culled)
 
 
-def _copy(*, plant, inspector, plant_context, query0, tree, robot_bodies, robot_joints, robot_geometry, names):
+def _copy(*, plant, inspector, plant_context, query0, tree, robot_bodies, robot_joints, others, names):
     """The ReducedScene: the robot's bodies and joints copied, every other
     proximity geometry anchored at its pose in ``query0``, the collision
     filter of every pair with a robot geometry copied from ``inspector``."""
@@ -196,8 +228,6 @@ def _copy(*, plant, inspector, plant_context, query0, tree, robot_bodies, robot_
                 inspector.GetProximityProperties(gid))
             old_of_new[new] = gid
             new_robot[new] = b
-    others = [g for g in inspector.GetAllGeometryIds(Role.kProximity)
-              if g not in robot_geometry and not inspector.IsDeformableGeometry(g)]
     for gid in others:
         new = plant2.RegisterCollisionGeometry(
             plant2.world_body(), query0.GetPoseInWorld(gid), inspector.GetShape(gid), f"g{gid.get_value()}",
@@ -231,4 +261,4 @@ def _copy(*, plant, inspector, plant_context, query0, tree, robot_bodies, robot_
     new_names = {new: names[old] for new, old in old_of_new.items()}
     return ReducedScene(diagram=diagram, root_context=root, plant=plant2, plant_context=plant_context2,
                         sg_context=sg_context2, query_port=sg2.get_query_output_port(), q_index=q_index,
-                        robot_geometry=new_robot, names=new_names, joints=new_joints)
+                        robot_geometry=new_robot, names=new_names, joints=new_joints, user_ids=old_of_new)
