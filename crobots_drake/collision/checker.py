@@ -231,6 +231,12 @@ class CertifiedChecker:
         return self._scene.considered
 
     @property
+    def obstacle_names_considered(self):
+        """The names of the cell obstacles in the checker's scene, a frozenset of str."""
+        scene = self._scene
+        return frozenset(n for g, n in scene.names.items() if g not in scene.robot_geometry)
+
+    @property
     def influence_distance(self):
         """``max_distance`` (m) of the sweep's queries."""
         return self._influence
