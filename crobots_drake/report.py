@@ -149,6 +149,9 @@ class CheckReport:
     num_queries: int = 0
     timings: dict = dataclasses.field(default_factory=dict)  # stage -> s
     signals: list = dataclasses.field(default_factory=list)  # of SignalEvent, in cycle order
+    # (cell obstacles in the checker's scene, cell obstacles): the others can
+    # never come near the robot (crobots_drake.collision.culling); () unknown
+    obstacles_considered: tuple = ()
 
     @property
     def outputs(self):
@@ -210,6 +213,8 @@ class CheckReport:
             "outputs": [e.to_dict() for e in self.outputs],
             "inputs": [e.to_dict() for e in self.inputs],
             "num_queries": self.num_queries,
+            "obstacles_considered": (dict(zip(("kept", "total"), self.obstacles_considered))
+                                     if self.obstacles_considered else None),
             "timings": self.timings,
         }
 
@@ -232,6 +237,8 @@ class CheckReport:
         elif not self.ok:
             text += (f"; a clearance below the tolerance "
                      f"({self.clearance_tolerance * 1000:g} mm)")
+        if self.obstacles_considered and self.obstacles_considered[0] < self.obstacles_considered[1]:
+            text += "; obstacles considered: {} of {}".format(*self.obstacles_considered)
         return text
 
     def detail_lines(self):

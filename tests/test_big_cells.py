@@ -217,3 +217,40 @@ def test_cull_distance_is_at_least_the_influence(monkeypatch):
     from crobots_drake.errors import ConfigError
     with pytest.raises(ConfigError):
         checker_of(scene_of(random_boxes(0, n=10)), cull_distance=-1.0)
+
+
+def test_check_report_names_the_obstacles_considered(tmp_path):
+    """The demo cell plus 20 boxes 4-6 m from its robot (whose arm, base
+    height 0.5 + links 0.5 + 0.45 + tool 0.1 m, cannot come within 2 m of
+    them): 5 of 25 obstacles considered, in the report, its JSON and its
+    summary line; the verdict and minimum clearance are the demo's own."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from crobots_drake.pipeline import check_planned, open_session, plan
+
+    demo = Path(__file__).resolve().parents[1] / "workcells" / "demo"
+    folder = tmp_path / "big"
+    shutil.copytree(demo, folder)
+    lines = (folder / "workcell.yaml").read_text().splitlines()
+    start = lines.index("obstacles:")
+    end = next(k for k in range(start + 1, len(lines)) if lines[k] and not lines[k].startswith((" ", "#")))
+    rng = np.random.default_rng(4)
+    extra = []
+    for k in range(20):
+        angle, radius = rng.uniform(0, 2 * math.pi), rng.uniform(4.0, 6.0)
+        extra += [f"  - name: far{k}", "    box: {size: [0.1, 0.1, 0.1]}",
+                  f"    X_WO: {{translation: [{radius * math.cos(angle):.4f}, {radius * math.sin(angle):.4f}, 0.5]}}"]
+    lines[end:end] = extra
+    (folder / "workcell.yaml").write_text("\n".join(lines) + "\n")
+    session = open_session(workcell=folder)
+    report = check_planned(session, plan(session))
+    assert report.obstacles_considered == (5, 25)
+    assert "obstacles considered: 5 of 25" in report.summary_line()
+    assert json.loads(report.to_json())["obstacles_considered"] == {"kept": 5, "total": 25}
+    plain = open_session(workcell=demo)
+    base = check_planned(plain, plan(plain))
+    assert report.ok == base.ok
+    assert report.min_clearance == pytest.approx(base.min_clearance, abs=1e-12)
+    assert "obstacles considered" not in base.summary_line()

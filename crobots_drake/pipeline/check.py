@@ -218,7 +218,8 @@ def check_planned(session, planned, *, timings=None):
         clearance_tolerance=checker.clearance_tolerance, cycle_time=cycle.duration,
         min_clearance=d, min_clearance_time=t_min, min_clearance_bodies=bodies,
         instructions=reports, collisions=collisions, errors=errors, num_queries=n,
-        timings=timings, signals=signal_events(cycle, session.scene.config))
+        timings=timings, signals=signal_events(cycle, session.scene.config),
+        obstacles_considered=checker.obstacles_considered)
 
 
 def check_simulated(session, cycle, *, ts, qs):
@@ -246,7 +247,8 @@ def check_simulated(session, cycle, *, ts, qs):
         clearance_tolerance=checker.clearance_tolerance, cycle_time=float(ts[-1]),
         min_clearance=d, min_clearance_time=t_min, min_clearance_bodies=bodies,
         instructions=reports, collisions=collisions, errors=[], num_queries=n,
-        signals=signal_events(cycle, session.scene.config))
+        signals=signal_events(cycle, session.scene.config),
+        obstacles_considered=checker.obstacles_considered)
 
 
 __all__ = ["check_motion", "check_planned", "check_simulated", "failed_report",
