@@ -5,7 +5,11 @@ its program) plus N random boxes (3-15 cm) scattered over a 12 m x 12 m hall
 around the robot (``big_cell_boxes``): about 5 % of them near the arm (within
 0.3 m of the ball its reach bound allows, but >= 2 cm from the robot's swept
 volume so the program stays free), the rest anywhere in the hall, most of
-them far out of reach. The program is the demo's, unchanged.
+them far out of reach. The program is the demo's, unchanged. With
+``--layout dense`` every box is in the robot's own corner instead
+(``scripts/bench_collision.py``'s layout: uniform over
+[-0.7, 1.4] x [-1.4, 1.4] x [0.05, 1.6] m, >= 2 cm from the sweep), so
+nearly all are kept: then only Drake's broad phase keeps the cost down.
 
 Measured, per N, medians of interleaved repeats in one run:
 
@@ -31,7 +35,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from crobots_drake.pipeline import check_planned, open_session, plan
 
@@ -66,7 +69,7 @@ def swept_points(session, cycle, n_times=1500):
     return np.vstack([p for p, _ in out]), max(rad for _, rad in out)
 
 
-def big_cell_boxes(*, n, points, radius, reach, rng, hall=6.0):
+def big_cell_boxes(*, n, points, radius, reach, rng, hall=6.0, dense=False):
     """n boxes (size (3,), p_WO (3,)) m: NEAR_FRACTION of them within 0.3 m of
     the reach ball (centre 0, radius ``reach``), all >= BOX_MARGIN from the swept
     points (grown by ``radius``), the others uniformly in the hall."""
@@ -76,7 +79,9 @@ def big_cell_boxes(*, n, points, radius, reach, rng, hall=6.0):
     boxes = []
     while len(boxes) < n:
         size = rng.uniform(0.03, 0.15, size=3)
-        if len(boxes) < n_near:
+        if dense:
+            p = rng.uniform([-0.7, -1.4, 0.05], [1.4, 1.4, 1.6])
+        elif len(boxes) < n_near:
             u = rng.normal(size=3)
             p = u / np.linalg.norm(u) * rng.uniform(0.3, reach + 0.3)
             p[2] = abs(p[2]) + 0.05
@@ -92,8 +97,6 @@ def make_cell(*, tmp, boxes):
     folder = Path(tempfile.mkdtemp(dir=tmp))
     shutil.rmtree(folder)
     shutil.copytree(DEMO, folder)
-    cell = yaml.safe_load((folder / "workcell.yaml").read_text().replace("!Rpy", "")) if False else None
-    del cell
     lines = (folder / "workcell.yaml").read_text().splitlines()
     start = lines.index("obstacles:")
     end = next(k for k in range(start + 1, len(lines)) if lines[k] and not lines[k].startswith((" ", "#")))
@@ -119,6 +122,8 @@ def main():
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000])
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--no-off", action="store_true", help="skip the culling-off timings")
+    parser.add_argument("--layout", choices=("hall", "dense"), default="hall",
+                        help="boxes over a 12 m hall (default) or all in the robot's corner")
     args = parser.parse_args()
     try:
         from crobots_drake.collision import culling
@@ -134,7 +139,8 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.sizes:
             folder = make_cell(tmp=tmp, boxes=big_cell_boxes(n=n, points=points, radius=radius,
-                                                             reach=reach, rng=rng))
+                                                             reach=reach, rng=rng,
+                                                             dense=args.layout == "dense"))
             t_load, t_on, t_off = [], [], []
             for _ in range(args.repeats):
                 dt, session = timed(lambda: open_session(workcell=folder))
@@ -156,7 +162,8 @@ def main():
             rows.append(dict(n=n, load=statistics.median(t_load), on=statistics.median(t_on),
                              off=statistics.median(t_off) if t_off else math.nan, ok=ok, dmin=dmin, q=nq,
                              kept=kept))
-    print(f"certified check of the demo program in the demo cell + N random boxes; medians of {args.repeats}")
+    print(f"certified check of the demo program in the demo cell + N random boxes ({args.layout}); "
+          f"medians of {args.repeats}")
     print(f"{'N':>5s} {'load (s)':>9s} {'check (ms)':>10s} {'ratio':>6s} {'no cull (ms)':>12s} {'ratio':>6s} "
           f"{'queries':>7s} {'considered':>12s} verdict, min clearance")
     r10 = rows[0]

@@ -95,6 +95,16 @@ phase; the copy only moves the robot (measured: ~35-55 us instead of ~80-230 us
 per query with 100 boxes, and the cost barely grows with the cell). Model
 instances other than the robot are frozen at their default positions.
 
+Big cells (:mod:`~crobots_drake.collision.culling`): the private scene holds
+only the cell geometry whose world bounding box comes within the *cull
+distance* (default 0.5 m, at least the influence distance) of a ball that
+holds the robot in every configuration (the base joint's origin, radius its
+reach from :mod:`~crobots_drake.collision.reach`), computed once; by the
+triangle inequality the rest is always farther than that distance, so no
+query with ``max_distance`` up to it can see it. A farther query that the
+culled scene cannot settle goes to the whole scene, built on first need: the
+results are identical with and without the culling.
+
 The package, one concept per module
 -----------------------------------
 - :mod:`~crobots_drake.collision.reach`: the reach bound r_i, per-body reach
@@ -102,6 +112,8 @@ The package, one concept per module
 - :mod:`~crobots_drake.collision.bounds`: joint speed bounds V_i of a
   trajectory and the joint travel they allow;
 - :mod:`~crobots_drake.collision.reduced_scene`: the checker's private scene;
+- :mod:`~crobots_drake.collision.culling`: the robot's reach balls and the
+  obstacles that can come near them;
 - :mod:`~crobots_drake.collision.checker`: :class:`CertifiedChecker`, the
   conservative advancement sweep;
 - :mod:`~crobots_drake.collision.search`: the certified minimum search;
