@@ -288,28 +288,14 @@ class CertifiedChecker:
             raise WorkcellError(f"signed distance query failed: {exc}") from None
 
     def _whole_scene(self):
-        """(the whole ReducedScene, {its GeometryId: the culled scene's one}), built once.
-
-        The ids of the geometry both scenes hold are translated to the culled
-        scene's, so per-pair keys (and the search's rates) stay the same; the
-        cell geometry only the whole scene holds keeps its own (GeometryIds
-        are unique across SceneGraphs), with its name and symmetry."""
+        """(the whole ReducedScene, {its GeometryId: the culled scene's one}), built
+        once (:func:`~crobots_drake.collision.culling.whole_scene_ids`)."""
         if self._whole is None:
             whole = self._build_whole()
-            culled_of_user = {u: g for g, u in self._scene.user_ids.items()}
-            ids, dropped = {}, set()
-            for g, u in whole.user_ids.items():
-                mine = culled_of_user.get(u)
-                if mine is not None:
-                    ids[g] = mine
-                else:
-                    self._names[g] = whole.names[g]
-                    self._gid[g.get_value()] = g
-                    dropped.add(g.get_value())
-            extra = symmetric_about_fixed_axes(
-                plant=whole.plant, context=whole.plant_context, query=whole.query_port.Eval(whole.sg_context),
-                joints=whole.joints, moving={g.get_value() for g in whole.robot_geometry})
-            self._pair_rates.symmetric.update({k: v for k, v in extra.items() if k in dropped})
+            ids, names, symmetric = culling.whole_scene_ids(culled=self._scene, whole=whole)
+            self._names.update(names)
+            self._gid.update({g.get_value(): g for g in names})
+            self._pair_rates.symmetric.update(symmetric)
             self._whole = (whole, ids)
         return self._whole
 

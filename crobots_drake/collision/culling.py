@@ -53,10 +53,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from crobots_drake.collision.reach import _joint_travel, _shape_extreme_points, joint_frames
+from crobots_drake.collision.reach import (
+    _joint_travel,
+    _shape_extreme_points,
+    joint_frames,
+    symmetric_about_fixed_axes,
+)
 from crobots_drake.errors import WorkcellError
 
-__all__ = ["CULLING", "DEFAULT_CULL_DISTANCE", "geometry_boxes", "near_robot", "robot_balls"]
+__all__ = ["CULLING", "DEFAULT_CULL_DISTANCE", "geometry_boxes", "near_robot", "robot_balls", "whole_scene_ids"]
 
 #: Module-level switch: False keeps the whole cell in the checker's scene
 #: (every checker built while it is False).
@@ -150,3 +155,32 @@ def near_robot(*, lo, hi, centres, radii, cull_distance):
     if dist.shape[1] == 0:
         return np.ones(lo.shape[0], dtype=bool)
     return np.min(dist, axis=1) <= cull_distance + _SLACK
+
+
+def whole_scene_ids(*, culled, whole):
+    """How the whole scene's geometry maps onto a culled one (both ReducedScenes of one plant).
+
+    Returns
+    -------
+    (ids, names, symmetric)
+        ``ids`` {whole GeometryId: culled GeometryId} of every geometry both
+        hold (the same user geometry), so per-pair keys stay the culled
+        scene's; ``names`` {whole GeometryId: name} of the cell geometry only
+        the whole scene holds (GeometryIds are unique across SceneGraphs, so
+        these keep their own); ``symmetric`` the
+        :func:`~crobots_drake.collision.reach.symmetric_about_fixed_axes`
+        masks of those, by ``GeometryId.get_value()``.
+    """
+    culled_of_user = {u: g for g, u in culled.user_ids.items()}
+    ids, names = {}, {}
+    for g, u in whole.user_ids.items():
+        mine = culled_of_user.get(u)
+        if mine is not None:
+            ids[g] = mine
+        else:
+            names[g] = whole.names[g]
+    dropped = {g.get_value() for g in names}
+    masks = symmetric_about_fixed_axes(
+        plant=whole.plant, context=whole.plant_context, query=whole.query_port.Eval(whole.sg_context),
+        joints=whole.joints, moving={g.get_value() for g in whole.robot_geometry})
+    return ids, names, {k: v for k, v in masks.items() if k in dropped}
