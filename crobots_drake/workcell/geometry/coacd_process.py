@@ -8,14 +8,13 @@ kills it at the deadline (:class:`_BudgetExhausted`).
 
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
+from crobots_drake.workcell.geometry.child import run_child, stderr_tail
 from crobots_drake.workcell.geometry.solids import _is_solid
 
 
@@ -64,36 +63,15 @@ def _run_coacd(mesh, params, threshold, *, deadline, progress):
     :class:`_BudgetExhausted`; a child that fails raises RuntimeError with
     its last stderr line.
     """
-    import crobots_drake
-    env = dict(os.environ)
-    package_root = str(Path(crobots_drake.__file__).resolve().parent.parent)
-    env["PYTHONPATH"] = os.pathsep.join(
-        [package_root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     with tempfile.TemporaryDirectory(prefix="crobots-coacd-") as tmp:
         src, dst, err = (os.path.join(tmp, n) for n in ("in.npz", "out.npz", "stderr"))
         np.savez(src, vertices=np.asarray(mesh.vertices, dtype=float),
                  faces=np.asarray(mesh.faces, dtype=np.int64),
                  params=json.dumps(_coacd_arguments(params, threshold)))
-        with open(err, "wb") as err_file:
-            proc = subprocess.Popen([sys.executable, "-c", _CHILD_CODE, src, dst],
-                                    stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                    stderr=err_file, env=env)
-            try:
-                while True:
-                    try:
-                        proc.wait(timeout=0.1)
-                        break
-                    except subprocess.TimeoutExpired:
-                        if time.monotonic() >= deadline:
-                            raise _BudgetExhausted() from None
-                        progress.tick()
-            finally:
-                if proc.poll() is None:
-                    proc.kill()
-                    proc.wait()
-        if proc.returncode != 0 or not os.path.exists(dst):
-            lines = Path(err).read_text(errors="replace").strip().splitlines()
-            reason = lines[-1] if lines else f"exit status {proc.returncode}"
+        returncode = run_child(_CHILD_CODE, [src, dst], stderr_path=err, deadline=deadline,
+                               on_deadline=_BudgetExhausted, tick=progress.tick)
+        if returncode != 0 or not os.path.exists(dst):
+            reason = stderr_tail(err) or f"exit status {returncode}"
             raise RuntimeError(f"CoACD failed: {reason[:300]}")
         with np.load(dst) as data:
             parts = [(np.asarray(data[f"v{k}"], dtype=float),

@@ -25,7 +25,6 @@ import os
 import re
 import shutil
 import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -36,6 +35,7 @@ import numpy as np
 from crobots_drake.errors import WorkcellError
 from crobots_drake.fileio import atomic_write_text
 from crobots_drake.workcell.geometry.cache import _cache_root, _obj_text, _read_capped
+from crobots_drake.workcell.geometry.child import run_child, stderr_tail
 from crobots_drake.workcell.geometry.reading import PART_SIZE_LIMITS, _resolve_existing, _warn
 
 #: CAD exchange formats read through OpenCascade, by extension.
@@ -229,48 +229,32 @@ class _ReadProgress:
 
 def _spawn(args, tmp, progress, label):
     """Runs the child on ``args``; (return code, last progress state, stderr tail)."""
-    import crobots_drake
     args_path = os.path.join(tmp, "args.json")
     with open(args_path, "w") as f:
         json.dump(args, f)
-    env = dict(os.environ)
-    package_root = str(Path(crobots_drake.__file__).resolve().parent.parent)
-    env["PYTHONPATH"] = os.pathsep.join(
-        [package_root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     code = ("import sys; del sys.path[0]; "
             "from crobots_drake.workcell.geometry.cad_child import _cad_child_main; "
             "_cad_child_main()")
     err_path = os.path.join(tmp, "stderr")
-    deadline = time.monotonic() + READ_TIME_LIMIT_S
-    with open(err_path, "wb") as err_file:
-        proc = subprocess.Popen([sys.executable, "-c", code, args_path],
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=err_file, env=env)
-        try:
-            while True:
-                try:
-                    proc.wait(timeout=0.1)
-                    break
-                except subprocess.TimeoutExpired:
-                    if time.monotonic() >= deadline:
-                        raise WorkcellError(
-                            f"cannot read {label}: the reader took longer than "
-                            f"{READ_TIME_LIMIT_S:g} s") from None
-                    if progress is not None:
-                        try:
-                            progress.update(json.loads(Path(args["progress"]).read_text()))
-                        except (OSError, ValueError):
-                            pass
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
+
+    def tick():
+        if progress is not None:
+            try:
+                progress.update(json.loads(Path(args["progress"]).read_text()))
+            except (OSError, ValueError):
+                pass
+
+    def too_long():
+        return WorkcellError(f"cannot read {label}: the reader took longer than "
+                             f"{READ_TIME_LIMIT_S:g} s")
+    returncode = run_child(code, [args_path], stderr_path=err_path,
+                           deadline=time.monotonic() + READ_TIME_LIMIT_S,
+                           on_deadline=too_long, tick=tick)
     try:
         state = json.loads(Path(args["progress"]).read_text())
     except (OSError, ValueError):
         state = {}
-    lines = Path(err_path).read_text(errors="replace").strip().splitlines()
-    return proc.returncode, state, (lines[-1][:300] if lines else "")
+    return returncode, state, stderr_tail(err_path)[:300]
 
 
 def _crash_reason(returncode, stderr_tail):
