@@ -42,24 +42,9 @@ from crobots_drake.control.config import ControllerConfig
 from crobots_drake.errors import WorkcellError
 from crobots_drake.robot.spec import RobotSpec, ToolSpec
 from crobots_drake.workcell.equipment import PayloadConfig, SignalConfig, validate_equipment
+from crobots_drake.workcell.shapes import BoxGeometry, CylinderGeometry, SphereGeometry
 from crobots_drake.workcell.geometry.decompose import default_time_budget
 from crobots_drake.yaml_config import load_yaml
-
-
-@dataclasses.dataclass
-class BoxGeometry:
-    size: list[float] = dataclasses.field(default_factory=lambda: [0.1, 0.1, 0.1])  # x, y, z (m)
-
-
-@dataclasses.dataclass
-class CylinderGeometry:
-    radius: float = 0.05  # m
-    length: float = 0.1   # m, along the obstacle frame's z
-
-
-@dataclasses.dataclass
-class SphereGeometry:
-    radius: float = 0.05  # m
 
 
 @dataclasses.dataclass

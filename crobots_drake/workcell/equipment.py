@@ -39,6 +39,7 @@ from pydrake.common.schema import Transform
 
 from crobots_drake.errors import WorkcellError
 from crobots_drake.robot.spec import ToolSpec
+from crobots_drake.workcell.shapes import BoxGeometry, CylinderGeometry, SphereGeometry
 
 #: The tool a program starts with: the cell's robot tool (``robot.tool``, or
 #: the spec's). ``tool: default`` returns to it.
@@ -51,22 +52,6 @@ _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
 
 @dataclasses.dataclass
-class PayloadBox:
-    size: list[float] = dataclasses.field(default_factory=lambda: [0.1, 0.1, 0.1])  # m
-
-
-@dataclasses.dataclass
-class PayloadCylinder:
-    radius: float = 0.05  # m
-    length: float = 0.1   # m, along the geometry frame's z
-
-
-@dataclasses.dataclass
-class PayloadSphere:
-    radius: float = 0.05  # m
-
-
-@dataclasses.dataclass
 class PayloadConfig:
     """A load the robot picks up (``payload: NAME``) and drops (``payload: none``)."""
     mass: float = 0.0   # kg
@@ -76,9 +61,9 @@ class PayloadConfig:
     inertia: list[float] | None = None
     # Optional collision geometry (at most one), carried by the TCP and
     # checked like the tool; X_TcpP poses it in the TCP frame.
-    box: PayloadBox | None = None
-    cylinder: PayloadCylinder | None = None
-    sphere: PayloadSphere | None = None
+    box: BoxGeometry | None = None
+    cylinder: CylinderGeometry | None = None
+    sphere: SphereGeometry | None = None
     X_TcpP: Transform = dataclasses.field(default_factory=Transform)
 
 
