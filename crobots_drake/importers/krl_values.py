@@ -63,18 +63,8 @@ class KrlFile(SourceText):
         return out
 
     def _split(self, raw, number):
-        quote = None
-        for k, ch in enumerate(raw):
-            if quote:
-                if ch == quote:
-                    quote = None
-            elif ch in "\"'":
-                quote = ch
-            elif ch == ";":
-                return raw[:k], raw[k + 1:]
-        if quote:
-            self.fail(number, "unterminated string or character literal")
-        return raw, ""
+        return self.split_comment(raw, number, marker=";", quotes="\"'",
+                                  unterminated="unterminated string or character literal")
 
 
 def krl_number(text, file, line, what):

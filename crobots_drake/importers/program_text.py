@@ -24,6 +24,23 @@ class SourceText:
     def fail(self, line, message):
         raise ProgramError(f"{self.path}:{line}: {message}")
 
+    def split_comment(self, raw, number, *, marker, quotes, unterminated):
+        """``(code, comment)`` of one line: split at the first ``marker`` outside
+        a string quoted by one of ``quotes``; an open string is refused with
+        the message ``unterminated``."""
+        quote = None
+        for k, ch in enumerate(raw):
+            if quote:
+                if ch == quote:
+                    quote = None
+            elif ch in quotes:
+                quote = ch
+            elif ch == marker:
+                return raw[:k], raw[k + 1:]
+        if quote:
+            self.fail(number, unterminated)
+        return raw, ""
+
 
 @dataclasses.dataclass
 class ImportedPoint:

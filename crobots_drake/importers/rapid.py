@@ -155,15 +155,8 @@ class _Reader(SourceText):
         return out
 
     def _strip_comment(self, raw, number):
-        inside = False
-        for k, ch in enumerate(raw):
-            if ch == '"':
-                inside = not inside
-            elif ch == "!" and not inside:
-                return raw[:k]
-        if inside:
-            self.fail(number, "unterminated string")
-        return raw
+        return self.split_comment(raw, number, marker="!", quotes='"',
+                                  unterminated="unterminated string")[0]
 
     # -- values ------------------------------------------------------------
     def aggregate(self, text, line, what):

@@ -148,18 +148,8 @@ class _Reader(SourceText):
         return out
 
     def _strip_comment(self, raw, number):
-        quote = None
-        for k, ch in enumerate(raw):
-            if quote:
-                if ch == quote:
-                    quote = None
-            elif ch in "\"'":
-                quote = ch
-            elif ch == "#":
-                return raw[:k]
-        if quote:
-            self.fail(number, "unterminated string")
-        return raw
+        return self.split_comment(raw, number, marker="#", quotes="\"'",
+                                  unterminated="unterminated string")[0]
 
 
 class _Values:
