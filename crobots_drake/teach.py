@@ -294,8 +294,12 @@ def end_load(*, session, text=None):
     """(scene, checker) of the tool and payload active where the program ends:
     a point appended there is solved for that tool's TCP and checked with
     that payload (the session's own scene when the program does not resolve)."""
+    return _end_load(session, _resolved_end(session, session.text if text is None else text))
+
+
+def _end_load(session, end):
     from crobots_drake.workcell.loads import scene_for_load
-    _, tool, payload = _resolved_end(session, session.text if text is None else text)
+    _, tool, payload = end
     scene = scene_for_load(session.scene, tool=tool, payload=payload)
     return scene, session.checker_for(tool, payload)
 
@@ -357,7 +361,8 @@ def teach_point(*, session, p_WTcp=None, R_WTcp=None, q=None, name=None, branch=
     from crobots_drake.program import solve_point
     text = session.text if text is None else text
     # Solved for the tool active where the point is appended, checked with its payload.
-    load = end_load(session=session, text=text)
+    end = _resolved_end(session, text)   # the program resolved once, for both
+    load = _end_load(session, end)
     scene = load[0]
     if (p_WTcp is None) == (q is None):
         raise ProgramError("give exactly one of a TCP point and joint values")
@@ -413,7 +418,7 @@ def teach_point(*, session, p_WTcp=None, R_WTcp=None, q=None, name=None, branch=
                 f"{scene.kinematics.configuration} robot's branches are "
                 f"{', '.join(scene.kinematics.branches)}")
         if q_near is None:
-            q_near = last_pose(session=session, text=text)
+            q_near = end[0].copy()
         rpy_deg = None
         if R_WTcp is not None:
             # Solved for the orientation as it will be recorded (rpy_deg).
