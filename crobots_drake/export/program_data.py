@@ -15,7 +15,7 @@ of zero length is a move to where the robot already is.
 
 For a robot that orients its tool each target also carries its TCP pose in
 the base frame (the active tool's, from the kinematics of the load's scene,
-:func:`crobots_drake.program.scene_for_load`), its ABB confdata and KUKA
+:func:`crobots_drake.workcell.loads.instruction_scene`), its ABB confdata and KUKA
 Status, whether it was taught as a pose, and the cell's tools and payloads
 the program uses (:func:`export_tool`, :func:`export_payload`); the TCP
 orientation in W comes from Drake's frames of the scene
@@ -182,22 +182,12 @@ def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
     simulated_note : str
         How the simulated path was obtained (DXF header).
     """
-    from crobots_drake.program import scene_for_load
+    from crobots_drake.workcell.loads import instruction_scene
     dof = scene.robot.dof
     names, p_W, qs, kinds = [], [], [], []
     tcp_speeds, tcp_accels, joint_speeds, joint_accels, vias = [], [], [], [], []
     instructions, poses, cartesian, codes = [], [], [], []
     oriented = bool(getattr(scene.kinematics, "has_orientation", False))
-    scenes = {}
-
-    def scene_of(ins):
-        """The scene of the instruction's load (the tool sets the TCP)."""
-        key = (ins.tool, ins.payload)
-        if key not in scenes:
-            scenes[key] = scene_for_load(scene, tool=ins.tool, payload=ins.payload,
-                                         where=ins.where)
-        return scenes[key]
-
     for seg in cycle.segments:
         ins = seg.instruction
         move = ins.is_move
@@ -208,7 +198,7 @@ def make_export_data(*, scene, cycle, report, source="", sampled_dt=None,
             **({"point": len(names)} if move else {"wait": ins.wait})))
         if not move:
             continue
-        active = scene_of(ins)
+        active = instruction_scene(scene, ins)   # the load's scene: its tool sets the TCP
         names.append(ins.target)
         qs.append(seg.q_end)
         p_W.append(active.p_WTcp(seg.q_end))
