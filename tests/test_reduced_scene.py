@@ -153,3 +153,76 @@ def test_declared_filter_hides_the_self_collision():
     assert result.ok, result.first_contact
     no_self = CertifiedChecker(diagram=diagram, robot_model_instance=robot, self_collision=False)
     assert no_self.clearance([0.3, 1.6, 0.0]).distance == math.inf
+
+
+@pytest.mark.parametrize("which", ["tree0", "tree1", "tree2", "revolute", "scara"])
+def test_default_poses_from_the_plant_are_scene_graphs(which):
+    """The copy anchors the cell at poses computed from the plant's default
+    context alone (no context of the whole diagram): for every geometry they
+    are the poses SceneGraph's query reports in the diagram's default context
+    (the independent reference), on welded bodies with offsets, on the world
+    body, on the robot at its default positions."""
+    from crobots_drake.collision.reduced_scene import _PlantPoses
+
+    if which.startswith("tree"):
+        diagram, plant, scene_graph, robot = random_tree(int(which[-1]))
+        # A default configuration away from zero, set on the plant itself.
+        lower, upper = _robot_position_limits(plant, robot)
+        plant.SetDefaultPositions(robot, 0.5 * (lower + upper) + 0.3 * (upper - lower) * 0.5)
+    else:
+        diagram, plant, scene_graph, robot = lead_robot_scene(which)
+    inspector = scene_graph.model_inspector()
+    poses = _PlantPoses.of(plant=plant, inspector=inspector)
+    assert poses is not None
+    context = diagram.CreateDefaultContext()
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    ids = inspector.GetAllGeometryIds()
+    assert len(ids) > 3
+    moved = 0
+    for gid in ids:
+        X = poses.GetPoseInWorld(gid)
+        assert X.IsNearlyEqualTo(query.GetPoseInWorld(gid), 1e-12), inspector.GetName(gid)
+        moved += not X.IsExactlyIdentity()
+    assert moved >= len(ids) - 1
+
+
+def test_geometry_of_another_source_takes_the_diagrams_poses():
+    """Geometry SceneGraph holds on a frame the plant does not own (registered
+    by another source) has no pose in the plant's context: the copy then
+    takes every pose from the diagram's context, and still answers like the
+    user's SceneGraph."""
+    from pydrake.geometry import Box, FramePoseVector, GeometryFrame, GeometryInstance, ProximityProperties
+    from pydrake.math import RigidTransform
+    from pydrake.systems.primitives import ConstantValueSource
+    from pydrake.common.value import AbstractValue
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.multibody.parsing import Parser
+    from pydrake.systems.framework import DiagramBuilder
+    from crobots_drake.collision.reduced_scene import _PlantPoses
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    robot = Parser(plant).AddModelsFromString(ARM_URDF, "urdf")[0]
+    plant.WeldFrames(plant.world_frame(), plant.GetBodyByName("base_link", robot).body_frame())
+    plant.Finalize()
+    source = scene_graph.RegisterSource("other")
+    frame = scene_graph.RegisterFrame(source, GeometryFrame("other_frame"))
+    instance = GeometryInstance(RigidTransform(), Box(0.1, 0.1, 0.1), "other_box")
+    instance.set_proximity_properties(ProximityProperties())
+    gid = scene_graph.RegisterGeometry(source, frame, instance)
+    X_WF = RigidTransform([0.45, 0.0, 0.3])
+    poses = FramePoseVector()
+    poses.set_value(frame, X_WF)
+    src = builder.AddSystem(ConstantValueSource(AbstractValue.Make(poses)))
+    builder.Connect(src.get_output_port(), scene_graph.get_source_pose_port(source))
+    diagram = builder.Build()
+    assert _PlantPoses.of(plant=plant, inspector=scene_graph.model_inspector()) is None
+    checker = CertifiedChecker(diagram=diagram, robot_model_instance=robot)
+    context = diagram.CreateDefaultContext()
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    assert query.GetPoseInWorld(gid).IsExactlyEqualTo(X_WF)
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q = rng.uniform(-2.0, 2.0, size=plant.num_positions())
+        expected = reference_clearance(diagram, plant, scene_graph, robot, q)
+        assert checker.clearance(q).distance == pytest.approx(expected, abs=1e-12)

@@ -89,6 +89,40 @@ class ReducedScene:
     culled: bool = False
 
 
+class _PlantPoses:
+    """World poses of geometry in the plant's default context: the one
+    method of a QueryObject the copy needs, X_WG = X_WB X_BG for geometry on
+    a body B of the plant (its frame F is B's: X_BG = X_FG), X_FG itself on
+    the world frame. Made by :meth:`of` only when every geometry's frame is
+    the world's or a body's of ``plant`` (Drake's MultibodyPlant registers
+    no other frames), so these are the poses SceneGraph would report."""
+
+    def __init__(self, *, plant, plant_context, inspector, bodies):
+        self.plant_context = plant_context
+        self._plant, self._inspector, self._bodies = plant, inspector, bodies
+
+    @classmethod
+    def of(cls, *, plant, inspector):
+        world = inspector.world_frame_id()
+        bodies = {}
+        for frame in {inspector.GetFrameId(g) for g in inspector.GetAllGeometryIds()}:
+            if frame == world:
+                continue
+            body = plant.GetBodyFromFrameId(frame)
+            if body is None or plant.GetBodyFrameIdIfExists(body.index()) != frame:
+                return None
+            bodies[frame] = body
+        return cls(plant=plant, plant_context=plant.CreateDefaultContext(),
+                   inspector=inspector, bodies=bodies)
+
+    def GetPoseInWorld(self, geometry_id):
+        X_FG = self._inspector.GetPoseInFrame(geometry_id)
+        body = self._bodies.get(self._inspector.GetFrameId(geometry_id))
+        if body is None:
+            return X_FG
+        return self._plant.EvalBodyPoseInWorld(self.plant_context, body) @ X_FG
+
+
 def build_reduced_scene(*, plant, scene_graph, diagram, robot_model_instance, tree, robot_joints,
                         cull_distance=None):
     """The private scene of one robot in the user's plant.
@@ -144,8 +178,15 @@ def build_reduced_scene(*, plant, scene_graph, diagram, robot_model_instance, tr
         else:
             names[gid] = body.name()
 
-    # Default poses of everything, from a context of the user's system.
-    if diagram is not None:
+    # Default poses of everything: from the plant's default context alone
+    # when all the geometry is the plant's (a context of the whole diagram
+    # copies SceneGraph's geometry state and engine: 0.25 s of a 1,000-box
+    # cell's load, scripts/bench_big_cells.py), else from a context of the
+    # user's system.
+    query0 = _PlantPoses.of(plant=plant, inspector=inspector)
+    if query0 is not None:
+        plant_context = query0.plant_context
+    elif diagram is not None:
         root = diagram.CreateDefaultContext()
         plant_context = plant.GetMyContextFromRoot(root)
         query0 = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(root))

@@ -8,7 +8,9 @@ scratch Context lives inside the checker (like Drake's CollisionChecker), so a
 session must not be used from two threads at once.
 """
 
+import contextlib
 import dataclasses
+import gc
 import math
 from pathlib import Path
 
@@ -145,6 +147,35 @@ def open_session(*, workcell, program=None, load_program=True, require_program=T
         cell's errors come first (the robot file is read before the
         program), the slow scene (convex decomposition) last.
     """
+    with paused_gc():
+        return _open_session(workcell=workcell, program=program, load_program=load_program,
+                             require_program=require_program,
+                             clearance_tolerance=clearance_tolerance, meshcat=meshcat)
+
+
+@contextlib.contextmanager
+def paused_gc():
+    """Python's cyclic garbage collector off inside (restored on exit).
+
+    Loading a cell makes hundreds of thousands of small Python objects (the
+    YAML's nodes and values, Drake's bodies, shapes and poses), nearly all
+    freed by reference counting; with the collector on, their allocation
+    triggers full collections that traverse the whole heap again and again.
+    Measured on the 1,000-box cell of scripts/bench_big_cells.py: the cell
+    file 0.59 s -> 0.30 s, the scene 1.33 s -> 1.09 s (medians of 5). What
+    the load leaves in cycles is collected after it, as usual.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _open_session(*, workcell, program, load_program, require_program, clearance_tolerance,
+                  meshcat):
     from crobots_drake.program import load_program as load
     from crobots_drake.workcell.config import load_workcell
     from crobots_drake.workcell.scene import MakeScene, load_robot_model
