@@ -14,6 +14,12 @@ that machine load hits all alike. Prints the median wall time (the whole
 ``simulate`` call), the real-time factor, the CPU time, each ratio to Drake's
 C++ controller and the extra CPU time per controller period (µs).
 
+The floor of any Python LeafSystem in this loop is printed too: Drake's
+C++ diagram run with and without one extra Python LeafSystem whose periodic
+update at 1 kHz only copies the sampled state into its own state (no law;
+``python_floor``), both by a bare Simulator with the same settings. That
+one Python callback per period is what a Python controller cannot avoid.
+
 Usage: python scripts/bench_controller.py [--repeats 5] [--duration 10]
        [--workcell workcells/demo] [--friction] [--scene-graph]
        [--integrator runge_kutta3 --accuracy 1e-4]
@@ -25,6 +31,8 @@ import statistics
 import time
 
 import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
 from crobots_drake.pipeline import open_session, plan
@@ -51,6 +59,41 @@ def demo_trajectory(cycle, duration, step=1e-2):
     if periodic:
         qds[(ts > 0) & (np.mod(ts, period) == 0)] = 0.0
     return PiecewisePolynomial.CubicHermite(ts, qs.T, qds.T), periodic
+
+
+class _PythonNoOp(LeafSystem):
+    """One Python periodic update per period that copies its input (the
+    sampled [q; v]) into its discrete state: the cost of a Python callback
+    per controller period, with no law in it."""
+
+    def __init__(self, size, period):
+        super().__init__()
+        self._u = self.DeclareVectorInputPort("u", size)
+        self.DeclareDiscreteState(size)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._update)
+
+    def _update(self, context, discrete_state):
+        discrete_state.set_value(self._u.Eval(context))
+
+
+def python_floor(diagram, *, duration, period, simulator_config, repeats):
+    """Median wall times (s) of ``diagram`` alone and with a _PythonNoOp fed
+    by its exported ``state``, each run by a bare Simulator (interleaved)."""
+    builder = DiagramBuilder()
+    arm = builder.AddSystem(diagram)
+    noop = builder.AddSystem(_PythonNoOp(arm.GetOutputPort("state").size(), period))
+    builder.Connect(arm.GetOutputPort("state"), noop.get_input_port())
+    with_noop = builder.Build()
+    walls = {"alone": [], "noop": []}
+    for _ in range(repeats):
+        for label, system in (("alone", diagram), ("noop", with_noop)):
+            simulator = Simulator(system)
+            ApplySimulatorConfig(simulator_config, simulator)
+            start = time.perf_counter()
+            simulator.AdvanceTo(duration)
+            walls[label].append(time.perf_counter() - start)
+    return {label: statistics.median(w) for label, w in walls.items()}
 
 
 def main():
@@ -126,6 +169,19 @@ def main():
         print(f"  {'':10s} max |e| {np.max(m.max_error):.2e} rad  "
               f"saturated {np.max(r.saturated_time):.3f} s  "
               f"(runs: {', '.join(f'{w:.3f}' for w in walls[label])})")
+    # A second C++ diagram: the first is owned by its results' contexts.
+    cpp = MakeControlledArm(
+        robot=session.scene.robot_model, config=ControllerConfig(
+            sampling_period=period, controller_period=period, friction=friction),
+        trajectory=trajectory, with_scene_graph=args.scene_graph,
+        use_drake_inverse_dynamics_controller=True)
+    floor = python_floor(cpp, duration=args.duration, period=period,
+                         simulator_config=simulator_config, repeats=args.repeats)
+    print(f"  python_floor: the C++ loop {floor['alone']:.3f} s, with one no-op Python "
+          f"periodic update per period {floor['noop']:.3f} s: "
+          f"{(floor['noop'] - floor['alone']) / periods * 1e6:+.1f} µs/period, "
+          f"ratio {floor['noop'] / floor['alone']:.2f} (what any Python controller adds "
+          f"before its law)")
     for label in ("leafsystem", "composite"):
         diff = np.max(np.abs(results[label].q - results[ref].q))
         print(f"  max |q_{label} - q_drake_cpp| = {diff:.2e} rad")
