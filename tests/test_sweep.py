@@ -320,3 +320,106 @@ def test_error_rows_exit_2_unless_a_case_is_unsafe(tmp_path, capsys):
     assert [r["verdict"] for r in doc] == ["error", "error"]
     assert all("outside the working range" in r["reason"] for r in doc)
     assert "2 error" in capsys.readouterr().out
+
+
+# -- a named payload of the cell (--payload NAME, any robot) ----------------------------
+
+PICK = WORKCELLS / "pick_place_io"   # an ABB IRB 120 (library model) carrying "part"
+PART_LINE = "    mass: 1.0                        # kg\n"
+PART_INERTIA = "    inertia: [0.00033, 0.00033, 0.00042, 0, 0, 0]"
+
+
+def _cell_with_part(tmp_path, mass):
+    """A copy of pick_place_io whose workcell.yaml gives the part ``mass`` kg
+    and the inertia of the same box at that mass (written in the file: the
+    reference path, not the sweep's)."""
+    import shutil
+    folder = tmp_path / f"part_{mass:g}"
+    shutil.copytree(PICK, folder)
+    path = folder / "workcell.yaml"
+    text = path.read_text()
+    assert PART_LINE in text and PART_INERTIA in text
+    scaled = ", ".join(repr(v * mass) for v in (0.00033, 0.00033, 0.00042)) + ", 0, 0, 0"
+    text = text.replace(PART_LINE, f"    mass: {mass!r}\n").replace(
+        PART_INERTIA, f"    inertia: [{scaled}]")
+    path.write_text(text)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def part_swept():
+    clear_worker_cache()
+    return run_sweep(workcell=PICK, over={"payload": [0.5, 3.0]}, workers=1,
+                     backend="pool", payload_name="part")
+
+
+def test_a_named_payload_sweep_equals_the_cell_file_with_that_mass(part_swept, tmp_path):
+    """Each row is the in-memory verify of a copy of the cell whose file
+    says that mass (and the box's inertia at it): the same verdict, cycle
+    time, clearances and torque fractions, bit for bit."""
+    assert [r["verdict"] for r in part_swept.rows] == ["safe", "safe"]
+    for row in part_swept.rows:
+        clear_worker_cache()
+        alone = run_case(workcell=_cell_with_part(tmp_path, row["payload"]), values={})
+        for k in ("verdict", "cycle_time_s", "min_clearance_m", "simulated_min_clearance_m",
+                  "peak_torque_fraction_planned", "peak_torque_fraction_simulated",
+                  "max_tracking_error"):
+            assert row[k] == alone[k], (k, row, alone)
+    light, heavy = part_swept.rows
+    # The mass loads the arm: the heavier part never lowers the planned torque.
+    assert heavy["peak_torque_fraction_planned"] > light["peak_torque_fraction_planned"]
+
+
+def test_the_named_payload_keeps_its_box_and_scales_its_inertia():
+    from crobots_drake.pipeline.sweep import _with_payload
+    from crobots_drake.workcell.config import load_workcell
+    cell = load_workcell(PICK)
+    part = cell.config.payloads["part"]
+    swept = _with_payload(cell, 2.5, "part").config.payloads["part"]
+    assert swept.mass == 2.5 and part.mass == 1.0          # a new value
+    np.testing.assert_allclose(swept.inertia, [2.5 * 0.00033, 2.5 * 0.00033, 2.5 * 0.00042,
+                                               0, 0, 0], rtol=1e-15)
+    assert swept.box == part.box and swept.p_com == part.p_com
+    assert swept.X_TcpP == part.X_TcpP
+
+
+def test_named_payload_refusals_name_what_is_wrong(tmp_path, capsys):
+    from crobots_drake.cli import main
+    from crobots_drake.pipeline.sweep import _with_payload
+    from crobots_drake.workcell.config import load_workcell
+    out = tmp_path / "out"
+    base = ["sweep", str(PICK), "--out", str(out), "--backend", "pool", "--jobs", "1"]
+    assert main([*base, "--over", "payload=1,2", "--payload", "box"]) == 2
+    err = capsys.readouterr().err
+    assert "--payload box" in err and "'box'" in err and "part" in err
+    assert main([*base, "--over", "speed=0.5", "--payload", "part"]) == 2
+    assert "no payload parameter" in capsys.readouterr().err
+    # Without --payload, a library robot's refusal points to it.
+    assert main([*base, "--over", "payload=1,2"]) == 2
+    assert "--payload NAME (part)" in capsys.readouterr().err
+    assert not out.exists()
+    # An inertia on a massless payload (which a cell file refuses already, so
+    # built in memory) cannot be scaled.
+    import dataclasses
+    cell = load_workcell(PICK)
+    part = dataclasses.replace(cell.config.payloads["part"], mass=0.0)
+    cell = dataclasses.replace(cell, config=dataclasses.replace(
+        cell.config, payloads={"part": part}))
+    with pytest.raises(ConfigError, match=r"payloads.*inertia.*mass 0 kg cannot be scaled"):
+        _with_payload(cell, 1.0, "part")
+
+
+def test_a_program_that_never_carries_the_payload_is_an_error_row(tmp_path):
+    import shutil
+    folder = tmp_path / "cell"
+    shutil.copytree(PICK, folder)
+    program = folder / "program.yaml"
+    lines = [line for line in program.read_text().splitlines()
+             if "payload:" not in line]
+    program.write_text("\n".join(lines) + "\n")
+    clear_worker_cache()
+    result = run_sweep(workcell=folder, over={"payload": [1.0]}, workers=1,
+                       backend="pool", payload_name="part")
+    (row,) = result.rows
+    assert row["verdict"] == "error" and "never picks it up" in row["reason"]
+    assert result.exit_status == 2

@@ -11,7 +11,8 @@ def _cmd_sweep(args):
     choose_backend(args.backend, args.address)
     check_report_folder(args.out)
     result = run_sweep(workcell=args.workcell, program=args.program, over=over,
-                       workers=args.jobs, backend=args.backend, address=args.address)
+                       workers=args.jobs, backend=args.backend, address=args.address,
+                       payload_name=args.payload)
     paths = write_sweep(args.out, result.rows, result.parameters)
     for r in result.rows:
         params = " ".join(f"{n}={r[n]:g}" for n in result.parameters)
@@ -40,6 +41,10 @@ def register(sub):
                         "name=v1,v2,...; names: payload (kg), speed (factor on every "
                         "speed override, (0, 1]), tcp_speed_scale (factor), wn (rad/s, "
                         "every joint), ki (1/s³); the cases are the product")
+    p.add_argument("--payload", default=None, metavar="NAME",
+                   help="payload=... is the mass (kg) of the cell's payload NAME (any "
+                        "robot; its inertia scaled with it) instead of a spec robot's "
+                        "payload point mass")
     p.add_argument("--out", required=True, metavar="DIR",
                    help="folder for sweep.csv, sweep.json and sweep.png")
     p.add_argument("--jobs", type=positive_int, default=2,

@@ -5,7 +5,10 @@ cell (:func:`run_case`: plan, certified check of the planned motion,
 simulation and its check; no report folder) with a few settings changed:
 
 ========================  ==================================================
-``payload`` (kg)          the robot's payload point mass (a ``spec:`` robot)
+``payload`` (kg)          the robot's payload point mass (a ``spec:`` robot),
+                          or with ``payload_name`` (``--payload NAME``) the
+                          mass of that one of the cell's ``payloads:`` (any
+                          robot; its inertia scaled with the mass)
 ``speed`` (in (0, 1])     a factor on every instruction's speed override
 ``tcp_speed_scale`` (>0)  a factor on every move's ``tcp_speed_mm_s``
 ``wn`` (rad/s, > 0)       the controller's natural frequency, every joint
@@ -173,21 +176,53 @@ def clear_worker_cache():
     _WORKER_CACHE["plans"].clear()
 
 
-def _with_payload(cell, payload):
-    """The Workcell with its spec robot's payload set (kg); a new value."""
+def _with_payload(cell, payload, name=None):
+    """The Workcell with a payload mass set (kg); a new value.
+
+    ``name`` None: the spec robot's payload point mass. ``name``: the mass of
+    the cell's payload ``name`` (``payloads:``), whose inertia about its
+    centre of mass, when given, is scaled by the same factor (the same body
+    of another density: I = m ∫ρ̂ r², linear in m), its centre of mass and
+    geometry kept.
+    """
     robot = cell.config.robot
-    if robot.spec is None:
-        raise ConfigError(f"{cell.where('robot')}: payload sweeps need a robot "
-                          f"'spec:' (this cell's robot is a "
-                          f"{'library model' if robot.model else 'robot file'})")
-    spec = dataclasses.replace(robot.spec, payload=float(payload))
-    config = dataclasses.replace(cell.config, robot=dataclasses.replace(robot, spec=spec))
+    payloads = cell.config.payloads
+    if name is None:
+        if robot.spec is None:
+            hint = (f"; or sweep the mass of one of the cell's payloads with --payload NAME "
+                    f"({', '.join(payloads)})" if payloads else "")
+            raise ConfigError(f"{cell.where('robot')}: payload sweeps need a robot "
+                              f"'spec:' (this cell's robot is a "
+                              f"{'library model' if robot.model else 'robot file'}){hint}")
+        spec = dataclasses.replace(robot.spec, payload=float(payload))
+        config = dataclasses.replace(cell.config, robot=dataclasses.replace(robot, spec=spec))
+        return dataclasses.replace(cell, config=config)
+    if name not in payloads:
+        known = ", ".join(payloads) if payloads else "none"
+        raise ConfigError(f"{cell.where('payloads')}: --payload {name}: the cell has no "
+                          f"payload {name!r} (its payloads: {known})")
+    load = payloads[name]
+    inertia = load.inertia
+    if inertia is not None:
+        if not load.mass > 0:
+            raise ConfigError(f"{cell.where('payloads', name, 'inertia')}: --payload {name}: "
+                              f"an inertia with mass {load.mass:g} kg cannot be scaled to "
+                              "the swept masses; give the payload a mass > 0")
+        inertia = [float(i) * float(payload) / load.mass for i in inertia]
+    payloads = dict(payloads)
+    payloads[name] = dataclasses.replace(load, mass=float(payload), inertia=inertia)
+    config = dataclasses.replace(cell.config, payloads=payloads)
     return dataclasses.replace(cell, config=config)
 
 
-def _session(workcell, program, payload):
+def _carries(program, name):
+    """True when some instruction of the resolved ``program`` picks up ``name``."""
+    return any(getattr(ins, "payload", None) == name for ins in program.instructions)
+
+
+def _session(workcell, program, payload, payload_name=None):
     """The worker's session of (cell, program, payload), built once."""
-    key = (str(workcell), None if program is None else str(program), payload)
+    key = (str(workcell), None if program is None else str(program), payload, payload_name)
     cache = _WORKER_CACHE["sessions"]
     if key not in cache:
         from crobots_drake.pipeline.plan import resolve
@@ -195,9 +230,14 @@ def _session(workcell, program, payload):
         from crobots_drake.workcell.config import load_workcell
         cell = load_workcell(workcell)
         if payload is not None:
-            cell = _with_payload(cell, payload)
+            cell = _with_payload(cell, payload, payload_name)
         session = open_session(workcell=cell, program=program)
-        cache[key] = (session, resolve(session))
+        resolved = resolve(session)
+        if payload_name is not None and not _carries(resolved, payload_name):
+            raise ConfigError(f"{session.program_path}: --payload {payload_name}: the "
+                              f"program never picks it up (no 'payload: {payload_name}'): "
+                              "its mass would change nothing")
+        cache[key] = (session, resolved)
     return key, cache[key]
 
 
@@ -252,7 +292,7 @@ def _controller(session, values):
     return controller_config(session, overrides)
 
 
-def run_case(*, workcell, program=None, values):
+def run_case(*, workcell, program=None, values, payload_name=None):
     """Runs one case: the in-memory ``crobots verify`` of a cell with ``values``.
 
     Parameters
@@ -263,6 +303,9 @@ def run_case(*, workcell, program=None, values):
         Default: the cell's program.yaml.
     values : dict of str to float
         The case's parameters (:data:`PARAMETERS`); missing ones keep the cell's.
+    payload_name : str, optional
+        The cell's payload whose mass ``values["payload"]`` is (default: the
+        spec robot's payload point mass).
 
     Returns
     -------
@@ -284,7 +327,8 @@ def run_case(*, workcell, program=None, values):
     try:
         payload = values.get("payload")
         key, (session, program_resolved) = _session(
-            Path(workcell), program, None if payload is None else float(payload))
+            Path(workcell), program, None if payload is None else float(payload),
+            payload_name)
         config, overridden = _controller(session, values)
         try:
             if config is not None:
@@ -353,8 +397,9 @@ def _problem(checked, sim):
 
 def _task(args):
     """A worker's job: one case (picklable, module level)."""
-    workcell, program, values = args
-    return run_case(workcell=workcell, program=program, values=values)
+    workcell, program, values, payload_name = args
+    return run_case(workcell=workcell, program=program, values=values,
+                    payload_name=payload_name)
 
 
 def ray_available():
@@ -473,7 +518,8 @@ class SweepResult:
         return 2 if "error" in verdicts else 0
 
 
-def run_sweep(*, workcell, program=None, over, workers=2, backend=None, address=None):
+def run_sweep(*, workcell, program=None, over, workers=2, backend=None, address=None,
+              payload_name=None):
     """Runs every case of ``over`` (:func:`parse_over`'s dict) on a backend.
 
     Parameters
@@ -487,6 +533,9 @@ def run_sweep(*, workcell, program=None, over, workers=2, backend=None, address=
         Default: Ray when importable, else the pool (:func:`choose_backend`).
     address : str, optional
         An existing Ray cluster (``auto``, ``ray://host:10001``).
+    payload_name : str, optional
+        ``--payload NAME``: ``payload`` is the mass of the cell's payload
+        NAME (any robot), not the spec robot's payload.
 
     Returns
     -------
@@ -496,7 +545,8 @@ def run_sweep(*, workcell, program=None, over, workers=2, backend=None, address=
     ------
     BadInputError
         A cell that cannot be read, a payload sweep of a robot without
-        ``spec:``, a Ray backend that is not installed.
+        ``spec:`` (and no ``payload_name``), an unknown ``payload_name`` or
+        one without a payload sweep, a Ray backend that is not installed.
     """
     from crobots_drake.workcell.config import load_workcell
     if int(workers) < 1:
@@ -504,15 +554,18 @@ def run_sweep(*, workcell, program=None, over, workers=2, backend=None, address=
     backend = choose_backend(backend, address)
     workcell = Path(workcell).resolve()
     cell = load_workcell(workcell)   # bad input here, before any worker starts
+    if payload_name is not None and "payload" not in over:
+        raise ConfigError(f"--payload {payload_name}: names the payload whose mass "
+                          "--over payload=... sweeps; there is no payload parameter")
     if "payload" in over:
-        _with_payload(cell, 0.0)
+        _with_payload(cell, 0.0, payload_name)
     if program is not None:
         program = Path(program).resolve()
         if not program.exists():
             from crobots_drake.errors import ProgramError
             raise ProgramError(f"{program}: no such program file")
         program = str(program)
-    jobs = [(str(workcell), program, values) for values in grid(over)]
+    jobs = [(str(workcell), program, values, payload_name) for values in grid(over)]
     t = time.perf_counter()
     if backend == "ray":
         rows = _run_ray(jobs, int(workers), address)
