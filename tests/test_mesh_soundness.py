@@ -526,3 +526,82 @@ def test_load_report_in_scene_and_verify_summary(demo_scene, tmp_path):
         assert m["excess_mm"] == pytest.approx(1e3 * reports[name].excess, rel=1e-9)
         assert m["deficit_mm"] <= m["pad_mm"] and m["target_met"]
     assert result.exit_status == 0
+
+
+# --------------------------------------------------------------------------
+# Watertight meshes of several components
+
+
+def _write_stl(tmp_path, name, *meshes):
+    path = tmp_path / name
+    trimesh.util.concatenate(list(meshes)).export(path)
+    return path
+
+
+def _box_mesh(size, centre):
+    return trimesh.creation.box(extents=size, transform=trimesh.transformations.translation_matrix(centre))
+
+
+def test_separate_solids_in_one_file_are_decomposed_one_by_one(tmp_path):
+    """Three boxes and an L bracket, 0.3 m apart, in one watertight STL: each
+    component is decomposed alone, so every box is its own exact piece (no
+    CoACD run for them), nothing bridges the gaps, and every CAD triangle is
+    inside the pieces' union (surface_deficit, the independent measure)."""
+    filled = np.ones((2, 2, 1), dtype=bool)
+    filled[1, 1, 0] = False                      # an L prism, 0.2 x 0.2 x 0.05 m
+    v, q = solid_from_cells(xs=[0, 0.1, 0.2], ys=[0, 0.1, 0.2], zs=[0, 0.05], filled=filled)
+    L = trimesh.Trimesh(v, np.vstack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]))
+    assert L.is_watertight and L.volume == pytest.approx(0.2 * 0.2 * 0.05 * 0.75)
+    boxes = [_box_mesh([0.1, 0.1, 0.1], [0.5, 0.0, 0.05]),
+             _box_mesh([0.1, 0.2, 0.05], [-0.5, 0.0, 0.025]),
+             _box_mesh([0.05, 0.05, 0.3], [0.0, 0.6, 0.15])]
+    mesh = trimesh.util.concatenate(boxes + [L])
+    assert mesh.is_watertight and len(mesh.split(only_watertight=False)) == 4
+    path = _write_stl(tmp_path, "parts.stl", mesh)
+    decomposition = decompose_mesh(path=path, cache_dir=tmp_path / "c")
+    report = decomposition.report
+    assert report.method == "components", report
+    assert [c["closed"] for c in report.components] == [True] * 4
+    methods = sorted(c["method"] for c in report.components)
+    assert methods.count("convex") == 3                     # the boxes: no CoACD
+    pieces = [load_mesh(path=p) for p in decomposition.pieces]
+    # Each box is one piece equal to it (to the padding).
+    for box in boxes:
+        match = [p for p in pieces if np.allclose(p.bounds, box.bounds, atol=report.pad + 1e-9)]
+        assert len(match) == 1, box.bounds
+    # No piece spans two components: every piece's box lies within one
+    # component's box, give or take the padding and the reported excess
+    # (CoACD's pieces of the L stand out of it by micrometres).
+    comps = mesh.split(only_watertight=False)
+    slack = report.pad + report.excess + 1e-9
+    assert slack < 1e-3
+    for p in pieces:
+        assert any(np.all(p.bounds[0] >= c.bounds[0] - slack)
+                   and np.all(p.bounds[1] <= c.bounds[1] + slack)
+                   for c in comps), p.bounds
+    pieces_vf = [(np.asarray(p.vertices), np.asarray(p.faces)) for p in pieces]
+    deficit, _ = surface_deficit(mesh.triangles, pieces_vf)
+    assert deficit <= _DEFICIT_TOL
+
+
+def test_a_hollow_part_keeps_its_cavity(tmp_path):
+    """A 0.4 m box with 20 mm walls, drawn as its outer skin and its inner
+    skin turned inward (how CAD exports a hollow part: watertight, two
+    components). Decomposed per component, the inner skin would fill the
+    cavity: such a mesh is not separate solids, and goes to CoACD whole (as
+    before; on this box CoACD runs out of its budget and the hull is used,
+    a known over-approximation noted in the README)."""
+    outer = _box_mesh([0.4, 0.4, 0.4], [0, 0, 0.2])
+    inner = _box_mesh([0.36, 0.36, 0.36], [0, 0, 0.2])
+    inner.invert()
+    mesh = trimesh.util.concatenate([outer, inner])
+    assert mesh.is_watertight and mesh.volume == pytest.approx(0.4 ** 3 - 0.36 ** 3)
+    from crobots_drake.workcell.geometry.decompose import _separate_solids
+    assert _separate_solids(mesh) is None
+    # Two separate boxes are separate solids; a box inside a box's bounds is not.
+    assert len(_separate_solids(trimesh.util.concatenate(
+        [_box_mesh([0.1] * 3, [0, 0, 0]), _box_mesh([0.1] * 3, [1, 0, 0])]))) == 2
+    assert _separate_solids(trimesh.util.concatenate(
+        [_box_mesh([1.0] * 3, [0, 0, 0]), _box_mesh([0.1] * 3, [0, 0, 0.7])])) is not None
+    assert _separate_solids(trimesh.util.concatenate(
+        [_box_mesh([1.0] * 3, [0, 0, 0]), _box_mesh([0.1] * 3, [0, 0, 0])])) is None

@@ -8,7 +8,8 @@ surface by more than ``max_excess`` are refined (CoACD again with a halved
 concavity threshold) while the budget lasts. The result is cached on disk
 (:mod:`.cache`) with its load report (:class:`.report.MeshReport`). A mesh
 that is not watertight is repaired first and, still open, decomposed per
-connected component (:mod:`.repair`). The parameters
+connected component (:mod:`.repair`); so is a watertight mesh of separate
+solids (a cavity, nested shells, stays whole). The parameters
 (:class:`DecompositionParams`) and the default time budget live in
 :mod:`.params` and are re-exported here.
 """
@@ -137,9 +138,35 @@ class _Unsigned:
         return np.abs(self.distance.signed(points))
 
 
+def _separate_solids(mesh):
+    """The connected components of a watertight mesh that holds several
+    separate solids (bolts, brackets and a plate in one STL), else None.
+
+    Separate: each component closed with a positive volume (its normals
+    outward) and none within another's bounding box. Anything else -- one
+    component, a component turned inside out (the inner wall of a hollow
+    part), one box within another (possibly a shell inside a shell) -- is
+    decomposed whole, so that a cavity stays a cavity; per component, the
+    inner wall would fill it. Separate solids are decomposed one by one by
+    :func:`_decompose_components` (a convex one is its own piece, no CoACD).
+    """
+    parts = components(mesh)
+    if len(parts) < 2:
+        return None
+    for part in parts:
+        if not part.is_watertight or not part.volume > 0:
+            return None
+    bounds = np.array([part.bounds for part in parts])   # (k, 2, 3)
+    lo, hi = bounds[:, 0], bounds[:, 1]
+    inside = np.all((lo[:, None] >= lo[None]) & (hi[:, None] <= hi[None]), axis=2)
+    np.fill_diagonal(inside, False)
+    return None if inside.any() else parts
+
+
 def _decompose_components(mesh, params, *, label, time_budget_s, progress):
-    """Padded pieces of a mesh that is not watertight, one connected component
-    at a time (see :mod:`.repair`); what to report about them.
+    """Padded pieces of a mesh that is not watertight, or of separate solids
+    (:func:`_separate_solids`), one connected component at a time (see
+    :mod:`.repair`); what to report about them.
 
     A closed component is decomposed as a whole mesh would be (convex: its
     own piece; else CoACD within a share of the remaining budget in
@@ -316,7 +343,7 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
     else:
         progress = _Progress(label, len(mesh.faces), live=live_progress)
         try:
-            if repaired.watertight:
+            if repaired.watertight and _separate_solids(repaired.mesh) is None:
                 parts, info, warnings = _decompose(repaired.mesh, params, label=label,
                                                    time_budget_s=time_budget_s,
                                                    progress=progress)
