@@ -22,8 +22,16 @@ Measured, per N, medians of interleaved repeats in one run:
   checker's scene);
 * the ratios of the check time at N to that at 10.
 
+``--load-ab`` instead times the load of the largest cell only, with and
+without its two load measures (the reduced scene's default poses from the
+plant's own context instead of a context of the whole diagram, and the
+cyclic GC paused while ``open_session`` runs), interleaved in one process,
+and prints both medians and their ratio: the machine's load swings 2x
+between runs, a ratio within one run does not.
+
 Run:
     python scripts/bench_big_cells.py [--repeats 5] [--sizes 10 100 1000]
+    python scripts/bench_big_cells.py --load-ab [--repeats 9] [--sizes 1000]
 """
 
 import argparse
@@ -124,6 +132,32 @@ def timed(fn):
     return time.perf_counter() - t, out
 
 
+def load_ab(folder, repeats):
+    """Median open_session times (s) of ``folder`` without ("before") and
+    with ("after") the load measures, interleaved; see the module docstring."""
+    import contextlib
+    import gc
+    import crobots_drake.collision.reduced_scene as reduced_scene
+    import crobots_drake.pipeline.session as session_module
+    paused_gc, plant_poses = session_module.paused_gc, reduced_scene._PlantPoses.of
+    times = {"before": [], "after": []}
+    open_session(workcell=folder)   # warm: imports, caches
+    try:
+        for _ in range(repeats):
+            for label in times:
+                after = label == "after"
+                session_module.paused_gc = paused_gc if after else contextlib.nullcontext
+                reduced_scene._PlantPoses.of = (plant_poses if after else
+                                                classmethod(lambda cls, **kw: None))
+                dt, session = timed(lambda: open_session(workcell=folder))
+                times[label].append(dt)
+                del session
+                gc.collect()
+    finally:
+        session_module.paused_gc, reduced_scene._PlantPoses.of = paused_gc, plant_poses
+    return {label: statistics.median(t) for label, t in times.items()}, times
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats per timing (median)")
@@ -132,6 +166,8 @@ def main():
     parser.add_argument("--no-off", action="store_true", help="skip the culling-off timings")
     parser.add_argument("--layout", choices=("hall", "dense"), default="hall",
                         help="boxes over a 12 m hall (default) or all in the robot's corner")
+    parser.add_argument("--load-ab", action="store_true",
+                        help="only the largest cell's load, before/after its load measures")
     args = parser.parse_args()
     try:
         from crobots_drake.collision import culling
@@ -144,6 +180,20 @@ def main():
     reach = float(np.max(np.linalg.norm(points, axis=1))) + radius
     rng = np.random.default_rng(args.seed)
     rows = []
+    if args.load_ab:
+        n = max(args.sizes)
+        with tempfile.TemporaryDirectory() as tmp:
+            folder = make_cell(tmp=tmp, boxes=big_cell_boxes(n=n, points=points, radius=radius,
+                                                             reach=reach, rng=rng,
+                                                             dense=args.layout == "dense"))
+            med, times = load_ab(folder, args.repeats)
+        print(f"load (open_session) of the demo cell + {n} boxes ({args.layout}), medians of "
+              f"{args.repeats} interleaved")
+        for label in ("before", "after"):
+            print(f"  {label:6s} {med[label]:.3f} s  (runs: "
+                  f"{', '.join(f'{t:.2f}' for t in times[label])})")
+        print(f"  after / before {med['after'] / med['before']:.2f}")
+        return
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.sizes:
             folder = make_cell(tmp=tmp, boxes=big_cell_boxes(n=n, points=points, radius=radius,
