@@ -605,3 +605,31 @@ def test_a_hollow_part_keeps_its_cavity(tmp_path):
         [_box_mesh([1.0] * 3, [0, 0, 0]), _box_mesh([0.1] * 3, [0, 0, 0.7])])) is not None
     assert _separate_solids(trimesh.util.concatenate(
         [_box_mesh([1.0] * 3, [0, 0, 0]), _box_mesh([0.1] * 3, [0, 0, 0])])) is None
+
+
+def test_many_separate_parts_keep_to_the_time_budget(tmp_path, capfd):
+    """40 separate non-convex parts (L prisms) in one STL with a 1 s budget:
+    once the budget is spent the remaining parts take their hulls without
+    starting CoACD, so the whole decomposition stays near its budget; one
+    warning names how many; every CAD triangle is inside the pieces."""
+    filled = np.ones((2, 2, 1), dtype=bool)
+    filled[1, 1, 0] = False
+    v, q = solid_from_cells(xs=[0, 0.1, 0.2], ys=[0, 0.1, 0.2], zs=[0, 0.05], filled=filled)
+    L = trimesh.Trimesh(v, np.vstack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]))
+    parts = [L.copy().apply_translation([0.5 * (k % 8), 0.5 * (k // 8), 0]) for k in range(40)]
+    mesh = trimesh.util.concatenate(parts)
+    path = _write_stl(tmp_path, "many.stl", mesh)
+    t0 = time.perf_counter()
+    decomposition = decompose_mesh(path=path, cache_dir=tmp_path / "c", time_budget_s=1.0)
+    elapsed = time.perf_counter() - t0
+    report = decomposition.report
+    assert report.method == "components" and len(report.components) == 40
+    late = [c for c in report.components if c["method"] == "hull"]
+    assert late and report.budget_exhausted
+    assert elapsed < 10.0, elapsed   # s; 1.4 s measured (18.7 s when each late part was measured)
+    err = capfd.readouterr().err
+    assert "time budget ran out before" in err and "of its 40 components" in err
+    pieces = [(np.asarray(m.vertices), np.asarray(m.faces))
+              for m in (load_mesh(path=p) for p in decomposition.pieces)]
+    deficit, _ = surface_deficit(mesh.triangles, pieces)
+    assert deficit <= _DEFICIT_TOL

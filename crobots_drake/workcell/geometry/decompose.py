@@ -158,9 +158,12 @@ def _separate_solids(mesh):
             return None
     bounds = np.array([part.bounds for part in parts])   # (k, 2, 3)
     lo, hi = bounds[:, 0], bounds[:, 1]
-    inside = np.all((lo[:, None] >= lo[None]) & (hi[:, None] <= hi[None]), axis=2)
-    np.fill_diagonal(inside, False)
-    return None if inside.any() else parts
+    for k in range(len(parts)):   # a row at a time: O(k) memory for many parts
+        within = np.all((lo >= lo[k]) & (hi <= hi[k]), axis=1)
+        within[k] = False
+        if within.any():
+            return None
+    return parts
 
 
 def _decompose_components(mesh, params, *, label, time_budget_s, progress):
@@ -185,6 +188,7 @@ def _decompose_components(mesh, params, *, label, time_budget_s, progress):
     padded, summaries, warnings = [], [], []
     total = dict(deficit=0.0, pad=0.0, excess=0.0, runs=0, exhausted=False, met=True)
     thresholds = []
+    late = []      # components reached after the budget ran out (1-based)
     for k, (part, shut, cvx) in enumerate(zip(parts_of, closed, convex)):
         tag = f"{label} component {k + 1}/{len(parts_of)}"
         progress.set(f"component {k + 1}/{len(parts_of)},")
@@ -193,6 +197,20 @@ def _decompose_components(mesh, params, *, label, time_budget_s, progress):
             pieces, info = [(np.asarray(part.vertices), np.asarray(part.faces))], dict(
                 method="convex", deficit=0.0, pad=0.0, excess=0.0, threshold=None,
                 runs=0, target_met=True, budget_exhausted=False)
+        elif shut and begun >= deadline:
+            # The mesh's budget is spent: the hull, without starting CoACD
+            # (a child process each: many small parts would overrun it).
+            # Its excess is not measured (0.4 s a part, more than CoACD was
+            # allowed): bounded by the hull's diagonal, which no point of
+            # the hull can be farther than from the part's surface inside it.
+            left -= len(part.faces)
+            pieces = _hull_part(part)
+            lo, hi = np.asarray(part.bounds)
+            excess = float(np.linalg.norm(hi - lo))
+            info = dict(method="hull", deficit=0.0, pad=0.0, excess=excess, threshold=None,
+                        runs=0, target_met=excess <= params.max_excess,
+                        budget_exhausted=True)
+            late.append(k + 1)
         elif shut:
             share = max(deadline - begun, 0.0) * len(part.faces) / max(left, 1)
             left -= len(part.faces)
@@ -222,6 +240,13 @@ def _decompose_components(mesh, params, *, label, time_budget_s, progress):
         summaries.append(dict(triangles=len(part.faces), closed=bool(shut),
                               method=info["method"], pieces=len(pieces),
                               seconds=time.monotonic() - begun))
+    if late:
+        shown = ", ".join(map(str, late[:5])) + (", ..." if len(late) > 5 else "")
+        warnings.append(
+            f"{label}: the {time_budget_s:g} s time budget ran out before {len(late)} of its "
+            f"{len(parts_of)} components (components {shown}); their convex hulls stand in "
+            f"(can only add false collisions, never hide one; each stands out of its part "
+            f"by at most its own size, not measured)")
     info = dict(method="components", deficit=total["deficit"], pad=total["pad"],
                 excess=total["excess"], threshold=min(thresholds) if thresholds else None,
                 runs=total["runs"], seconds=time.monotonic() - start,
