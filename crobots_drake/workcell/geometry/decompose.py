@@ -166,10 +166,11 @@ def _separate_solids(mesh):
     return parts
 
 
-def _decompose_components(mesh, params, *, label, time_budget_s, progress):
+def _decompose_components(mesh, params, *, label, time_budget_s, progress, parts=None):
     """Padded pieces of a mesh that is not watertight, or of separate solids
     (:func:`_separate_solids`), one connected component at a time (see
-    :mod:`.repair`); what to report about them.
+    :mod:`.repair`); what to report about them. ``parts``: the mesh's
+    components when already split (:func:`_separate_solids`' list).
 
     A closed component is decomposed as a whole mesh would be (convex: its
     own piece; else CoACD within a share of the remaining budget in
@@ -179,7 +180,7 @@ def _decompose_components(mesh, params, *, label, time_budget_s, progress):
     """
     start = time.monotonic()
     deadline = start + time_budget_s
-    parts_of = components(mesh)
+    parts_of = components(mesh) if parts is None else parts
     closed = [c.is_watertight and _is_solid(np.asarray(c.vertices)) for c in parts_of]
     convex = [shut and is_convex(c) for c, shut in zip(parts_of, closed)]
     # Triangles still to go through CoACD: the budget is shared in their proportion.
@@ -368,14 +369,15 @@ def decompose_mesh(*, path, scale=1.0, cache_dir=None, params=None, tol=1e-6,
     else:
         progress = _Progress(label, len(mesh.faces), live=live_progress)
         try:
-            if repaired.watertight and _separate_solids(repaired.mesh) is None:
+            solids = _separate_solids(repaired.mesh) if repaired.watertight else None
+            if repaired.watertight and solids is None:
                 parts, info, warnings = _decompose(repaired.mesh, params, label=label,
                                                    time_budget_s=time_budget_s,
                                                    progress=progress)
             else:
                 parts, info, warnings, split = _decompose_components(
                     repaired.mesh, params, label=label, time_budget_s=time_budget_s,
-                    progress=progress)
+                    progress=progress, parts=solids)
         finally:
             progress.close()
         for message in warnings:
