@@ -29,6 +29,7 @@ from crobots_drake.workcell.geometry.params import COACD_FIELDS
 from crobots_drake.workcell.geometry.repair import repair_mesh, sheet_pieces
 from crobots_drake.workcell.geometry.solids import open_box_surface, solid_from_cells
 from crobots_drake.workcell.geometry.soundness import surface_deficit
+from mesh_helpers import outside_union
 
 TRAY_LINE = "mesh: {file: fixture_tray_mm.stl, scale: 0.001}"
 
@@ -196,14 +197,6 @@ def piece_hulls(paths):
             for p in paths]
 
 
-def outside_union(points, hulls):
-    """Largest distance through the planes (m) of points outside every hull (<= 0: inside)."""
-    worst = np.full(len(points), np.inf)
-    for eq in hulls:
-        worst = np.minimum(worst, (points @ eq[:, :3].T + eq[:, 3]).max(axis=1))
-    return float(worst.max())
-
-
 def inside_any(point, hulls, margin):
     """Whether a point (3,) lies within ``margin`` (m) of some hull."""
     return any((eq[:, :3] @ point + eq[:, 3]).max() <= margin for eq in hulls)
@@ -212,6 +205,17 @@ def inside_any(point, hulls, margin):
 def write_stl(path, vertices, faces):
     trimesh.Trimesh(vertices, faces, process=False).export(path)
     return path
+
+
+def timed_decomposition(folder, name, vertices_mm, faces, *, budget_s):
+    """A mesh in mm written as ``folder/<name>_mm.stl`` and decomposed (scale
+    1e-3, a fresh cache, ``budget_s``): (vertices (m), faces, result,
+    elapsed s)."""
+    path = write_stl(folder / f"{name}_mm.stl", vertices_mm, faces)
+    start = time.monotonic()
+    result = decompose_mesh(path=path, scale=1e-3, cache_dir=folder / "cache",
+                            time_budget_s=budget_s, name=name)
+    return vertices_mm * 1e-3, faces, result, time.monotonic() - start
 
 
 def tray_solid():
@@ -233,13 +237,9 @@ def sample_cad(vertices_m, faces, n=6000, seed=11):
 def open_enclosure(tmp_path_factory):
     """A 600 x 400 x 500 mm enclosure drawn as surfaces, its top open, decomposed
     with a 20 s budget (the issue saw 128-170 s on such a part)."""
-    folder = tmp_path_factory.mktemp("open")
     v, f = open_box_surface(size=[600, 400, 500], divisions=8)
-    path = write_stl(folder / "enclosure_mm.stl", v, f)
-    start = time.monotonic()
-    result = decompose_mesh(path=path, scale=1e-3, cache_dir=folder / "cache",
-                            time_budget_s=20.0, name="enclosure")
-    return v * 1e-3, f, result, time.monotonic() - start
+    return timed_decomposition(tmp_path_factory.mktemp("open"), "enclosure", v, f,
+                               budget_s=20.0)
 
 
 def test_open_enclosure_is_covered_by_slabs_quickly(open_enclosure):
@@ -287,11 +287,7 @@ def two_parts(tmp_path_factory):
     v2, f2 = open_box_surface(size=[300, 200, 250], divisions=6)
     v = np.vstack([v1, v2 + [300.0, 0.0, 0.0]])
     f = np.vstack([f1, f2 + len(v1)])
-    path = write_stl(folder / "two_parts_mm.stl", v, f)
-    start = time.monotonic()
-    result = decompose_mesh(path=path, scale=1e-3, cache_dir=folder / "cache",
-                            time_budget_s=40.0, name="parts")
-    return v * 1e-3, f, result, time.monotonic() - start
+    return timed_decomposition(folder, "parts", v, f, budget_s=40.0)
 
 
 def test_two_parts_are_decomposed_apart(two_parts):

@@ -29,8 +29,8 @@ from crobots_drake.workcell.geometry.coacd_process import _BudgetExhausted
 from crobots_drake.workcell.geometry.decompose import DecompositionParams, decompose_mesh
 from crobots_drake.workcell.geometry.obstacle import register_mesh_obstacle
 from crobots_drake.workcell.geometry.reading import MAX_MESH_FILE_BYTES, load_mesh
-from crobots_drake.workcell.geometry.solids import solid_from_cells
 from crobots_drake.workcell.geometry.soundness import _DEFICIT_TOL, pad_pieces, surface_deficit
+from mesh_helpers import l_prism, outside_union
 
 REFERENCE = Path(os.environ.get("CROBOTS_REFERENCE_FILES",
                                 "/work/shared/reference-files"))
@@ -78,14 +78,6 @@ def drake_hulls(scene_graph, ids):
         v = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
         hulls.append(ConvexHull(v).equations)
     return hulls
-
-
-def outside_union(points, hulls):
-    """Largest plane-distance (m) of points outside every hull (<= 0: inside)."""
-    worst = np.full(len(points), np.inf)
-    for eq in hulls:
-        worst = np.minimum(worst, (points @ eq[:, :3].T + eq[:, 3]).max(axis=1))
-    return float(worst.max())
 
 
 def dense_surface(mesh, n, seed):
@@ -254,11 +246,7 @@ def test_real_plate_pieces_contain_the_cad_surface():
 
 def _mixed_winding_l_prism(tmp_path):
     """An L-shaped prism (m), half its faces flipped (seeded), as OBJ."""
-    filled = np.ones((2, 2, 1), dtype=bool)
-    filled[1, 1, 0] = False
-    v, q = solid_from_cells(xs=[0, 0.1, 0.2], ys=[0, 0.1, 0.2], zs=[0, 0.05],
-                            filled=filled)
-    tris = np.vstack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
+    v, tris = l_prism()
     flip = np.random.default_rng(0).random(len(tris)) < 0.5
     tris[flip] = tris[flip][:, ::-1]
     path = tmp_path / "l_mixed.obj"
@@ -547,10 +535,7 @@ def test_separate_solids_in_one_file_are_decomposed_one_by_one(tmp_path):
     component is decomposed alone, so every box is its own exact piece (no
     CoACD run for them), nothing bridges the gaps, and every CAD triangle is
     inside the pieces' union (surface_deficit, the independent measure)."""
-    filled = np.ones((2, 2, 1), dtype=bool)
-    filled[1, 1, 0] = False                      # an L prism, 0.2 x 0.2 x 0.05 m
-    v, q = solid_from_cells(xs=[0, 0.1, 0.2], ys=[0, 0.1, 0.2], zs=[0, 0.05], filled=filled)
-    L = trimesh.Trimesh(v, np.vstack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]))
+    L = trimesh.Trimesh(*l_prism())
     assert L.is_watertight and L.volume == pytest.approx(0.2 * 0.2 * 0.05 * 0.75)
     boxes = [_box_mesh([0.1, 0.1, 0.1], [0.5, 0.0, 0.05]),
              _box_mesh([0.1, 0.2, 0.05], [-0.5, 0.0, 0.025]),
@@ -612,10 +597,7 @@ def test_many_separate_parts_keep_to_the_time_budget(tmp_path, capfd):
     once the budget is spent the remaining parts take their hulls without
     starting CoACD, so the whole decomposition stays near its budget; one
     warning names how many; every CAD triangle is inside the pieces."""
-    filled = np.ones((2, 2, 1), dtype=bool)
-    filled[1, 1, 0] = False
-    v, q = solid_from_cells(xs=[0, 0.1, 0.2], ys=[0, 0.1, 0.2], zs=[0, 0.05], filled=filled)
-    L = trimesh.Trimesh(v, np.vstack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]))
+    L = trimesh.Trimesh(*l_prism())
     parts = [L.copy().apply_translation([0.5 * (k % 8), 0.5 * (k // 8), 0]) for k in range(40)]
     mesh = trimesh.util.concatenate(parts)
     path = _write_stl(tmp_path, "many.stl", mesh)
